@@ -1,0 +1,1 @@
+//! controller (placeholder until its issue lands).

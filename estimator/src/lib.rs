@@ -1,0 +1,1 @@
+//! estimator (placeholder until its issue lands).

@@ -1,0 +1,1 @@
+//! lcm (placeholder until its issue lands).

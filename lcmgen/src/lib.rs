@@ -1,0 +1,1 @@
+//! lcmgen (placeholder until its issue lands).

@@ -1,0 +1,1 @@
+//! lcmtypes (placeholder until its issue lands).

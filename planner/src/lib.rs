@@ -1,0 +1,1 @@
+//! planner (placeholder until its issue lands).

@@ -1,0 +1,1 @@
+//! scenario (placeholder until its issue lands).

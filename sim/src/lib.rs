@@ -1,0 +1,1 @@
+//! sim (placeholder until its issue lands).
