@@ -1,0 +1,8 @@
+//! Balance: the ICP reference from upcoming footsteps and the CMP feedback law
+//! (paper §IV; DESIGN §4).
+
+pub mod cmp_law;
+pub mod icp_plan;
+
+pub use cmp_law::{CmpLaw, CmpLawSettings};
+pub use icp_plan::{CmpSegment, IcpPlan, IcpReference};

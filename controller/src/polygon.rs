@@ -1,0 +1,276 @@
+//! Convex polygons in a plane (support polygons, footholds), with fixed capacity so
+//! per-tick use never allocates.
+
+use nalgebra::Vector2;
+
+/// Enough for any foothold (4 points) and the double-support hull of two of them.
+pub const MAX_VERTICES: usize = 16;
+
+/// A convex polygon, counter-clockwise. 1 vertex is a point, 2 a segment (a line foothold).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConvexPolygon {
+    vertices: [Vector2<f64>; MAX_VERTICES],
+    len: usize,
+}
+
+impl Default for ConvexPolygon {
+    fn default() -> Self {
+        Self {
+            vertices: [Vector2::zeros(); MAX_VERTICES],
+            len: 0,
+        }
+    }
+}
+
+fn cross(o: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
+    (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
+}
+
+impl ConvexPolygon {
+    /// The convex hull of `points` (Andrew's monotone chain). Non-finite points are
+    /// ignored; more than `MAX_VERTICES` hull vertices are impossible for our inputs
+    /// (at most 2 x 4 + a few), and extra ones are dropped.
+    pub fn hull(points: &[Vector2<f64>]) -> Self {
+        let mut pts = [Vector2::zeros(); 2 * MAX_VERTICES];
+        let mut n = 0;
+        for p in points.iter().filter(|p| p.x.is_finite() && p.y.is_finite()) {
+            if n == pts.len() {
+                break;
+            }
+            pts[n] = *p;
+            n += 1;
+        }
+        let pts = &mut pts[..n];
+        pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+        let mut hull = [Vector2::zeros(); 4 * MAX_VERTICES + 1];
+        let mut k = 0;
+        for p in pts.iter() {
+            while k >= 2 && cross(&hull[k - 2], &hull[k - 1], p) <= 1e-15 {
+                k -= 1;
+            }
+            hull[k] = *p;
+            k += 1;
+        }
+        let lower = k + 1;
+        for p in pts.iter().rev().skip(1) {
+            while k >= lower && cross(&hull[k - 2], &hull[k - 1], p) <= 1e-15 {
+                k -= 1;
+            }
+            hull[k] = *p;
+            k += 1;
+        }
+        // The last point repeats the first (when there are at least two points).
+        let count = if n > 1 { k - 1 } else { n };
+        let mut poly = Self::default();
+        for v in hull.iter().take(count.min(MAX_VERTICES)) {
+            poly.vertices[poly.len] = *v;
+            poly.len += 1;
+        }
+        // Collapse coincident points so a point stays a point.
+        if poly.len == 2 && (poly.vertices[0] - poly.vertices[1]).norm() < 1e-12 {
+            poly.len = 1;
+        }
+        poly
+    }
+
+    pub fn vertices(&self) -> &[Vector2<f64>] {
+        &self.vertices[..self.len]
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    pub fn area(&self) -> f64 {
+        let v = self.vertices();
+        if v.len() < 3 {
+            return 0.0;
+        }
+        (0..v.len())
+            .map(|i| {
+                let a = v[i];
+                let b = v[(i + 1) % v.len()];
+                a.x * b.y - b.x * a.y
+            })
+            .sum::<f64>()
+            / 2.0
+    }
+
+    /// Area centroid; the mean of the vertices for points and segments.
+    pub fn centroid(&self) -> Vector2<f64> {
+        let v = self.vertices();
+        let area = self.area();
+        if v.len() < 3 || area < 1e-12 {
+            if v.is_empty() {
+                return Vector2::zeros();
+            }
+            return v.iter().sum::<Vector2<f64>>() / v.len() as f64;
+        }
+        let mut c = Vector2::zeros();
+        for i in 0..v.len() {
+            let a = v[i];
+            let b = v[(i + 1) % v.len()];
+            c += (a + b) * (a.x * b.y - b.x * a.y);
+        }
+        c / (6.0 * area)
+    }
+
+    /// Signed distance of `p` to the boundary: negative inside, positive outside.
+    pub fn signed_distance(&self, p: &Vector2<f64>) -> f64 {
+        let closest = self.closest_point(p);
+        let d = (p - closest).norm();
+        if self.len >= 3 && self.contains(p) {
+            // Inside: distance to the nearest edge, negative.
+            let v = self.vertices();
+            -(0..v.len())
+                .map(|i| distance_to_segment(p, &v[i], &v[(i + 1) % v.len()]))
+                .fold(f64::INFINITY, f64::min)
+        } else {
+            d
+        }
+    }
+
+    /// Whether `p` lies inside or on the polygon (polygons of 3+ vertices only).
+    pub fn contains(&self, p: &Vector2<f64>) -> bool {
+        let v = self.vertices();
+        v.len() >= 3 && (0..v.len()).all(|i| cross(&v[i], &v[(i + 1) % v.len()], p) >= -1e-12)
+    }
+
+    /// The point of the polygon nearest to `p` (`p` itself when inside).
+    pub fn closest_point(&self, p: &Vector2<f64>) -> Vector2<f64> {
+        let v = self.vertices();
+        match v.len() {
+            0 => *p,
+            1 => v[0],
+            _ if self.contains(p) => *p,
+            n => {
+                let edges = if n == 2 { 1 } else { n };
+                (0..edges)
+                    .map(|i| closest_on_segment(p, &v[i], &v[(i + 1) % n]))
+                    .min_by(|a, b| (a - p).norm().total_cmp(&(b - p).norm()))
+                    .unwrap_or(*p)
+            }
+        }
+    }
+
+    /// Keep the part on the left of the directed line through `a` towards `a + dir`
+    /// (Sutherland-Hodgman against one half-plane).
+    pub fn clip_left_of(&self, a: &Vector2<f64>, dir: &Vector2<f64>) -> Self {
+        let side = |p: &Vector2<f64>| dir.x * (p.y - a.y) - dir.y * (p.x - a.x);
+        let v = self.vertices();
+        let mut out = Self::default();
+        let mut push = |p: Vector2<f64>| {
+            if out.len < MAX_VERTICES {
+                out.vertices[out.len] = p;
+                out.len += 1;
+            }
+        };
+        for i in 0..v.len() {
+            let p = v[i];
+            let q = v[(i + 1) % v.len()];
+            let (sp, sq) = (side(&p), side(&q));
+            if sp >= 0.0 {
+                push(p);
+            }
+            if (sp >= 0.0) != (sq >= 0.0) && v.len() > 1 {
+                let t = sp / (sp - sq);
+                push(p + (q - p) * t);
+            }
+        }
+        Self::hull(out.vertices())
+    }
+
+    /// The polygon moved inwards by `margin` [m]; shrinks towards the centroid and never
+    /// inverts (a polygon thinner than 2·margin collapses to its centroid).
+    pub fn shrunk(&self, margin: f64) -> Self {
+        let v = self.vertices();
+        if v.len() < 3 || margin <= 0.0 {
+            return *self;
+        }
+        let mut out = *self;
+        for i in 0..v.len() {
+            let a = v[i];
+            let b = v[(i + 1) % v.len()];
+            let dir = b - a;
+            let len = dir.norm();
+            if len < 1e-12 {
+                continue;
+            }
+            let inward = Vector2::new(-dir.y, dir.x) / len;
+            out = out.clip_left_of(&(a + inward * margin), &dir);
+            if out.is_empty() {
+                let mut c = Self::default();
+                c.vertices[0] = self.centroid();
+                c.len = 1;
+                return c;
+            }
+        }
+        out
+    }
+}
+
+fn closest_on_segment(p: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>) -> Vector2<f64> {
+    let ab = b - a;
+    let l2 = ab.norm_squared();
+    if l2 < 1e-24 {
+        return *a;
+    }
+    let t = ((p - a).dot(&ab) / l2).clamp(0.0, 1.0);
+    a + ab * t
+}
+
+fn distance_to_segment(p: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
+    (p - closest_on_segment(p, a, b)).norm()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(x: f64, y: f64) -> Vector2<f64> {
+        Vector2::new(x, y)
+    }
+
+    fn square() -> ConvexPolygon {
+        ConvexPolygon::hull(&[v(0.0, 0.0), v(1.0, 0.0), v(1.0, 1.0), v(0.0, 1.0), v(0.5, 0.5)])
+    }
+
+    #[test]
+    fn hull_drops_interior_points_and_is_ccw() {
+        let s = square();
+        assert_eq!(s.len(), 4);
+        assert!((s.area() - 1.0).abs() < 1e-12);
+        assert!((s.centroid() - v(0.5, 0.5)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn collinear_points_give_a_segment() {
+        let l = ConvexPolygon::hull(&[v(0.0, 0.0), v(0.1, 0.1), v(0.2, 0.2)]);
+        assert_eq!(l.len(), 2);
+        assert_eq!(l.area(), 0.0);
+        assert!((l.closest_point(&v(0.2, 0.0)) - v(0.1, 0.1)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn distance_and_projection() {
+        let s = square();
+        assert!((s.signed_distance(&v(0.5, 0.25)) + 0.25).abs() < 1e-12);
+        assert!((s.signed_distance(&v(2.0, 0.5)) - 1.0).abs() < 1e-12);
+        assert!((s.closest_point(&v(2.0, 2.0)) - v(1.0, 1.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn clip_and_shrink() {
+        let s = square();
+        // keep x <= 0.5 (left of the upward line at x = 0.5)
+        let half = s.clip_left_of(&v(0.5, 0.0), &v(0.0, 1.0));
+        assert!((half.area() - 0.5).abs() < 1e-12);
+        let inner = s.shrunk(0.1);
+        assert!((inner.area() - 0.64).abs() < 1e-12);
+        assert_eq!(s.shrunk(0.6).len(), 1);
+    }
+}
