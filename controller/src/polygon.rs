@@ -236,7 +236,13 @@ mod tests {
     }
 
     fn square() -> ConvexPolygon {
-        ConvexPolygon::hull(&[v(0.0, 0.0), v(1.0, 0.0), v(1.0, 1.0), v(0.0, 1.0), v(0.5, 0.5)])
+        ConvexPolygon::hull(&[
+            v(0.0, 0.0),
+            v(1.0, 0.0),
+            v(1.0, 1.0),
+            v(0.0, 1.0),
+            v(0.5, 0.5),
+        ])
     }
 
     #[test]

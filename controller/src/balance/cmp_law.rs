@@ -81,7 +81,11 @@ impl CmpLaw {
         let cmp_desired = limit_to_support(
             &cmp_unlimited,
             input.support,
-            if input.lunging { s.lunge_cmp_margin } else { 0.0 },
+            if input.lunging {
+                s.lunge_cmp_margin
+            } else {
+                0.0
+            },
         );
         let z = input.com.z.max(0.1);
         let k = input.mass * input.gravity / z;

@@ -155,11 +155,31 @@ mod tests {
 
     fn steps() -> Vec<CmpSegment> {
         vec![
-            CmpSegment { start: v(0.0, 0.0), end: v(0.0, 0.1), duration: 0.25 },
-            CmpSegment { start: v(0.0, 0.1), end: v(0.0, 0.1), duration: 0.6 },
-            CmpSegment { start: v(0.0, 0.1), end: v(0.3, -0.1), duration: 0.25 },
-            CmpSegment { start: v(0.3, -0.1), end: v(0.3, -0.1), duration: 0.6 },
-            CmpSegment { start: v(0.3, -0.1), end: v(0.3, 0.0), duration: 0.5 },
+            CmpSegment {
+                start: v(0.0, 0.0),
+                end: v(0.0, 0.1),
+                duration: 0.25,
+            },
+            CmpSegment {
+                start: v(0.0, 0.1),
+                end: v(0.0, 0.1),
+                duration: 0.6,
+            },
+            CmpSegment {
+                start: v(0.0, 0.1),
+                end: v(0.3, -0.1),
+                duration: 0.25,
+            },
+            CmpSegment {
+                start: v(0.3, -0.1),
+                end: v(0.3, -0.1),
+                duration: 0.6,
+            },
+            CmpSegment {
+                start: v(0.3, -0.1),
+                end: v(0.3, 0.0),
+                duration: 0.5,
+            },
         ]
     }
 
@@ -213,12 +233,21 @@ mod tests {
     #[test]
     fn bad_input_is_an_error() {
         assert_eq!(IcpPlan::new(3.0, &[]).unwrap_err(), IcpPlanError::Empty);
-        assert_eq!(IcpPlan::new(-1.0, &steps()).unwrap_err(), IcpPlanError::BadOmega);
+        assert_eq!(
+            IcpPlan::new(-1.0, &steps()).unwrap_err(),
+            IcpPlanError::BadOmega
+        );
         let mut s = steps();
         s[2].duration = 0.0;
-        assert_eq!(IcpPlan::new(3.0, &s).unwrap_err(), IcpPlanError::BadDuration(2));
+        assert_eq!(
+            IcpPlan::new(3.0, &s).unwrap_err(),
+            IcpPlanError::BadDuration(2)
+        );
         s[2].duration = 0.2;
         s[1].end.x = f64::NAN;
-        assert_eq!(IcpPlan::new(3.0, &s).unwrap_err(), IcpPlanError::NonFinite(1));
+        assert_eq!(
+            IcpPlan::new(3.0, &s).unwrap_err(),
+            IcpPlanError::NonFinite(1)
+        );
     }
 }

@@ -1,5 +1,9 @@
-//! Walking: swing trajectories and (later) the walking state machine.
+//! Walking: footsteps, swing trajectories and the walking state machine.
 
+pub mod footstep;
+pub mod state_machine;
 pub mod swing;
 
+pub use footstep::{FootholdKind, Footstep, Side};
+pub use state_machine::{FootSense, Phase, Walking, WalkingOutput, WalkingSettings};
 pub use swing::{SwingSample, SwingTrajectory};

@@ -85,7 +85,8 @@ impl SwingTrajectory {
         let position = self.start + delta * s + up * b;
         let velocity = (delta * ds + up * db) * inv_t;
         let acceleration = (delta * dds + up * ddb) * (inv_t * inv_t);
-        let orientation = UnitQuaternion::from_scaled_axis(self.rotation * s) * self.start_orientation;
+        let orientation =
+            UnitQuaternion::from_scaled_axis(self.rotation * s) * self.start_orientation;
         SwingSample {
             position,
             velocity,
