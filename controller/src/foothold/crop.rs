@@ -1,0 +1,203 @@
+//! Cropping a foothold at a verified line of rotation (paper §III; DESIGN §4 steps 3-4).
+//!
+//! A detected rotation is trusted only when (a) the desired CoP lies at least a margin
+//! past the line, on the side that will be cut, (b) the CoP error points within an
+//! angle of the line's normal towards that side, and (c) the CoP occupancy grid has
+//! fewer than a few occupied cells on that side: never cut where the CoP has been.
+
+use super::cop_grid::CopGrid;
+use super::line_of_rotation::LineOfRotation;
+use crate::polygon::ConvexPolygon;
+use nalgebra::Vector2;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CropSettings {
+    /// Desired CoP distance past the line [m] (~5 mm).
+    pub min_desired_cop_distance: f64,
+    /// Allowed angle between the CoP error and the line normal [rad] (~30°).
+    pub max_error_angle: f64,
+    /// Crop only while fewer occupied cells than this lie on the cut side (~2).
+    pub max_occupied_cells: usize,
+    /// Crops allowed per support phase (~6).
+    pub max_crops: u32,
+    /// The foothold never shrinks below this area [m²] unless it is a line already.
+    pub min_area: f64,
+}
+
+impl Default for CropSettings {
+    fn default() -> Self {
+        Self {
+            min_desired_cop_distance: 0.005,
+            max_error_angle: 30f64.to_radians(),
+            max_occupied_cells: 2,
+            max_crops: 6,
+            min_area: 0.0,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CropDecision {
+    Cropped,
+    /// The desired CoP is not far enough past the line.
+    DesiredCopNotPast,
+    /// The CoP error does not point across the line.
+    ErrorDirection,
+    /// The CoP has been on the side that would be cut.
+    CopWasThere,
+    /// No crops left in this support phase.
+    BudgetSpent,
+    /// The cut would leave nothing.
+    WouldBeEmpty,
+}
+
+/// Check a detected line against the evidence and cut `foothold` (sole frame) if it holds.
+#[allow(clippy::too_many_arguments)]
+pub fn crop_at_line(
+    settings: &CropSettings,
+    foothold: &mut ConvexPolygon,
+    crops_done: &mut u32,
+    line: &LineOfRotation,
+    cop_desired: &Vector2<f64>,
+    cop_measured: &Vector2<f64>,
+    grid: &CopGrid,
+) -> CropDecision {
+    if *crops_done >= settings.max_crops {
+        return CropDecision::BudgetSpent;
+    }
+    // Orient the line so the side to cut (where the desired CoP is) is its right.
+    let line = if line.side(cop_desired) > 0.0 {
+        line.reversed()
+    } else {
+        *line
+    };
+    if -line.side(cop_desired) < settings.min_desired_cop_distance {
+        return CropDecision::DesiredCopNotPast;
+    }
+    let error = cop_desired - cop_measured;
+    let towards_cut = -line.left_normal();
+    let cos = error.dot(&towards_cut) / error.norm().max(1e-12);
+    if cos < settings.max_error_angle.cos() {
+        return CropDecision::ErrorDirection;
+    }
+    if grid.occupied_right_of(&line.point, &line.direction) >= settings.max_occupied_cells {
+        return CropDecision::CopWasThere;
+    }
+    let kept = foothold.clip_left_of(&line.point, &line.direction);
+    if kept.is_empty() || (kept.len() >= 3 && kept.area() < settings.min_area) {
+        return CropDecision::WouldBeEmpty;
+    }
+    *foothold = kept;
+    *crops_done += 1;
+    CropDecision::Cropped
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::cop_grid::CopGridSettings;
+    use super::*;
+
+    fn sole() -> ConvexPolygon {
+        ConvexPolygon::hull(&[
+            Vector2::new(-0.0905, 0.0669),
+            Vector2::new(-0.0905, -0.0669),
+            Vector2::new(0.1725, 0.0669),
+            Vector2::new(0.1725, -0.0669),
+        ])
+    }
+
+    /// The foot rests on an edge along x at y = 0: pushing the CoP to +y rotates it.
+    #[test]
+    fn crops_at_a_verified_edge() {
+        let mut f = sole();
+        let mut n = 0;
+        let grid = CopGrid::new(CopGridSettings::default());
+        let line = LineOfRotation {
+            point: Vector2::new(0.0, 0.0),
+            direction: Vector2::new(1.0, 0.0),
+        };
+        let d = crop_at_line(
+            &CropSettings::default(),
+            &mut f,
+            &mut n,
+            &line,
+            &Vector2::new(0.0, 0.05),
+            &Vector2::new(0.0, 0.0),
+            &grid,
+        );
+        assert_eq!(d, CropDecision::Cropped);
+        assert_eq!(n, 1);
+        assert!(f.vertices().iter().all(|v| v.y <= 1e-12));
+        assert!((f.area() - 0.263 * 0.0669).abs() < 1e-9);
+    }
+
+    #[test]
+    fn refuses_without_evidence() {
+        let s = CropSettings::default();
+        let line = LineOfRotation {
+            point: Vector2::zeros(),
+            direction: Vector2::new(1.0, 0.0),
+        };
+        let mut grid = CopGrid::new(CopGridSettings::default());
+        let mut f = sole();
+        let mut n = 0;
+        // desired CoP only 2 mm past
+        assert_eq!(
+            crop_at_line(
+                &s,
+                &mut f,
+                &mut n,
+                &line,
+                &Vector2::new(0.0, 0.002),
+                &Vector2::zeros(),
+                &grid
+            ),
+            CropDecision::DesiredCopNotPast
+        );
+        // error along the line, not across it
+        assert_eq!(
+            crop_at_line(
+                &s,
+                &mut f,
+                &mut n,
+                &line,
+                &Vector2::new(0.0, 0.01),
+                &Vector2::new(-0.05, 0.0),
+                &grid
+            ),
+            CropDecision::ErrorDirection
+        );
+        // the CoP has been there
+        for _ in 0..3 {
+            grid.add(&Vector2::new(0.05, 0.03));
+            grid.add(&Vector2::new(-0.05, 0.03));
+        }
+        assert_eq!(
+            crop_at_line(
+                &s,
+                &mut f,
+                &mut n,
+                &line,
+                &Vector2::new(0.0, 0.05),
+                &Vector2::zeros(),
+                &grid
+            ),
+            CropDecision::CopWasThere
+        );
+        assert_eq!(n, 0);
+        assert_eq!(f, sole());
+        let mut spent = 6;
+        assert_eq!(
+            crop_at_line(
+                &s,
+                &mut f,
+                &mut spent,
+                &line,
+                &Vector2::new(0.0, 0.05),
+                &Vector2::zeros(),
+                &grid
+            ),
+            CropDecision::BudgetSpent
+        );
+    }
+}

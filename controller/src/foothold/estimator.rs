@@ -1,0 +1,413 @@
+//! Per-foot foothold estimation (paper §III): exploration, rotation detection, crop
+//! checks and crops, the CoP hull and the line fit, reset at every touchdown.
+//! Everything it knows comes from the controller's own sensing and the plan.
+
+use super::contact_points::{contact_points, CONTACT_POINTS_PER_FOOT, STRIP_HALF_WIDTH};
+use super::cop_grid::{CopGrid, CopGridSettings};
+use super::crop::{crop_at_line, CropDecision, CropSettings};
+use super::explore::{Exploration, ExplorationSettings};
+use super::line_fit::{fit_line, LineFit};
+use super::line_of_rotation::LineOfRotation;
+use super::rotation_geometric::{GeometricDetectorSettings, GeometricRotationDetector};
+use super::rotation_velocity::{VelocityDetectorSettings, VelocityRotationDetector};
+use crate::polygon::ConvexPolygon;
+use crate::walking::FootholdKind;
+use nalgebra::{UnitQuaternion, Vector2, Vector3};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RotationDetectors {
+    Velocity,
+    Geometric,
+    Both,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FootholdEstimatorSettings {
+    pub detectors: RotationDetectors,
+    pub velocity: VelocityDetectorSettings,
+    pub geometric: GeometricDetectorSettings,
+    pub crop: CropSettings,
+    pub grid: CopGridSettings,
+    pub exploration: ExplorationSettings,
+    /// Weight ratio between consecutive CoP samples in the line fit (newest weighs 1).
+    pub line_fit_decay: f64,
+    /// Below this normal force the measured CoP is meaningless [N].
+    pub min_force: f64,
+}
+
+impl Default for FootholdEstimatorSettings {
+    fn default() -> Self {
+        Self {
+            detectors: RotationDetectors::Both,
+            velocity: VelocityDetectorSettings::default(),
+            geometric: GeometricDetectorSettings::default(),
+            crop: CropSettings::default(),
+            grid: CopGridSettings::default(),
+            exploration: ExplorationSettings::default(),
+            line_fit_decay: 0.999,
+            min_force: 30.0,
+        }
+    }
+}
+
+/// One tick of what the controller measures of a foot in contact.
+#[derive(Clone, Copy, Debug)]
+pub struct FootMeasurement {
+    pub cop_sole: Vector2<f64>,
+    pub fz: f64,
+    pub omega_world: Vector3<f64>,
+    pub sole_orientation: UnitQuaternion<f64>,
+    /// Terrain normal under the foot when known, else world up.
+    pub ground_normal_world: Vector3<f64>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExplorationPhase {
+    None,
+    Waiting,
+    Running,
+    Done,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct FootholdUpdate {
+    /// The desired CoP exploration asks for (sole frame), if exploring.
+    pub cop_desired: Option<Vector2<f64>>,
+    pub cropped: bool,
+    pub last_decision: Option<CropDecision>,
+    pub phase: ExplorationPhase,
+}
+
+const HISTORY: usize = 4096;
+
+pub struct FootholdEstimator {
+    settings: FootholdEstimatorSettings,
+    foothold: ConvexPolygon,
+    full_sole: ConvexPolygon,
+    kind: FootholdKind,
+    grid: CopGrid,
+    crops: u32,
+    velocity: VelocityRotationDetector,
+    geometric: GeometricRotationDetector,
+    exploration: Option<Exploration>,
+    exploration_time: Option<f64>,
+    history: [Vector2<f64>; HISTORY],
+    history_len: usize,
+    history_head: usize,
+    line: Option<LineFit>,
+}
+
+impl FootholdEstimator {
+    pub fn new(settings: FootholdEstimatorSettings, full_sole: ConvexPolygon) -> Self {
+        Self {
+            settings,
+            foothold: full_sole,
+            full_sole,
+            kind: FootholdKind::Full,
+            grid: CopGrid::new(settings.grid),
+            crops: 0,
+            velocity: VelocityRotationDetector::new(settings.velocity),
+            geometric: GeometricRotationDetector::new(settings.geometric),
+            exploration: None,
+            exploration_time: None,
+            history: [Vector2::zeros(); HISTORY],
+            history_len: 0,
+            history_head: 0,
+            line: None,
+        }
+    }
+
+    /// A new support phase: start from the expected foothold (the full sole when unknown),
+    /// reset the grid, the crop count and the detectors.
+    pub fn touchdown(
+        &mut self,
+        time: f64,
+        expected: Option<(&ConvexPolygon, FootholdKind)>,
+        explore: bool,
+    ) {
+        let (f, kind) = match expected {
+            Some((p, k)) if !p.is_empty() && k != FootholdKind::Unknown => (*p, k),
+            _ => (self.full_sole, FootholdKind::Unknown),
+        };
+        self.foothold = f;
+        self.kind = kind;
+        self.grid.reset();
+        self.crops = 0;
+        self.velocity.reset();
+        self.history_len = 0;
+        self.history_head = 0;
+        self.line = None;
+        self.exploration_time = None;
+        self.exploration =
+            explore.then(|| Exploration::new(self.settings.exploration, time, &self.foothold));
+    }
+
+    pub fn foothold(&self) -> &ConvexPolygon {
+        &self.foothold
+    }
+
+    pub fn crops(&self) -> u32 {
+        self.crops
+    }
+
+    pub fn kind(&self) -> FootholdKind {
+        self.kind
+    }
+
+    pub fn fitted_line(&self) -> Option<LineFit> {
+        self.line
+    }
+
+    /// Seconds from touchdown to the end of exploration, once it has ended.
+    pub fn exploration_time(&self) -> Option<f64> {
+        self.exploration_time
+    }
+
+    pub fn phase(&self, time: f64) -> ExplorationPhase {
+        match &self.exploration {
+            None if self.exploration_time.is_some() => ExplorationPhase::Done,
+            None => ExplorationPhase::None,
+            Some(e) if e.is_finished() => ExplorationPhase::Done,
+            Some(e) if e.elapsed(time) < e.settings.start_delay => ExplorationPhase::Waiting,
+            Some(_) => ExplorationPhase::Running,
+        }
+    }
+
+    pub fn is_exploring(&self) -> bool {
+        self.exploration.as_ref().is_some_and(|e| !e.is_finished())
+    }
+
+    /// The QP's 4 contact points for this foot (sole frame).
+    pub fn contact_points(&self) -> [Vector2<f64>; CONTACT_POINTS_PER_FOOT] {
+        contact_points(&self.foothold)
+    }
+
+    /// The convex hull of the measured CoPs: a conservative foothold.
+    pub fn cop_hull(&self) -> ConvexPolygon {
+        let n = self.history_len;
+        let start = (self.history_head + HISTORY - n) % HISTORY;
+        // Hull of the recorded samples, folded in chunks to stay allocation-free.
+        let mut hull = ConvexPolygon::default();
+        let mut buf = [Vector2::zeros(); 32];
+        let mut k = 0;
+        for i in 0..n {
+            buf[k] = self.history[(start + i) % HISTORY];
+            k += 1;
+            if k == buf.len() {
+                let m = hull.len();
+                let mut tmp = [Vector2::zeros(); 48];
+                tmp[..m].copy_from_slice(hull.vertices());
+                tmp[m..m + k].copy_from_slice(&buf[..k]);
+                hull = ConvexPolygon::hull(&tmp[..m + k]);
+                k = 0;
+            }
+        }
+        let m = hull.len();
+        let mut tmp = [Vector2::zeros(); 48];
+        tmp[..m].copy_from_slice(hull.vertices());
+        tmp[m..m + k].copy_from_slice(&buf[..k]);
+        ConvexPolygon::hull(&tmp[..m + k])
+    }
+
+    fn record(&mut self, cop: Vector2<f64>) {
+        self.history[self.history_head] = cop;
+        self.history_head = (self.history_head + 1) % HISTORY;
+        self.history_len = (self.history_len + 1).min(HISTORY);
+        self.grid.add(&cop);
+    }
+
+    fn history_ordered(&self, out: &mut [Vector2<f64>; HISTORY]) -> usize {
+        let n = self.history_len;
+        let start = (self.history_head + HISTORY - n) % HISTORY;
+        for (i, o) in out.iter_mut().take(n).enumerate() {
+            *o = self.history[(start + i) % HISTORY];
+        }
+        n
+    }
+
+    /// One tick while the foot is in contact. `cop_desired` is what the controller asked
+    /// of this foot last tick (sole frame).
+    pub fn update(
+        &mut self,
+        time: f64,
+        dt: f64,
+        m: &FootMeasurement,
+        cop_desired: &Vector2<f64>,
+    ) -> FootholdUpdate {
+        let mut update = FootholdUpdate {
+            cop_desired: None,
+            cropped: false,
+            last_decision: None,
+            phase: self.phase(time),
+        };
+        let loaded = m.fz >= self.settings.min_force && m.cop_sole.iter().all(|v| v.is_finite());
+        let detecting = self
+            .exploration
+            .as_ref()
+            .is_some_and(|e| !e.is_finished() && e.elapsed(time) >= e.settings.start_delay);
+        if !loaded || !detecting {
+            if let Some(e) = self.exploration.as_mut() {
+                update.cop_desired = e.desired_cop(time, &self.foothold);
+            }
+            return update;
+        }
+        self.record(m.cop_sole);
+
+        let by_velocity = match self.settings.detectors {
+            RotationDetectors::Velocity | RotationDetectors::Both => {
+                self.velocity
+                    .update(dt, &m.omega_world, &m.sole_orientation, &m.cop_sole)
+            }
+            RotationDetectors::Geometric => None,
+        };
+        let by_geometry = match self.settings.detectors {
+            RotationDetectors::Geometric | RotationDetectors::Both => {
+                self.geometric
+                    .update(&m.sole_orientation, &m.ground_normal_world, &m.cop_sole)
+                    .1
+            }
+            RotationDetectors::Velocity => None,
+        };
+        let line: Option<LineOfRotation> = by_velocity.or(by_geometry);
+        if let Some(line) = line {
+            let d = crop_at_line(
+                &self.settings.crop,
+                &mut self.foothold,
+                &mut self.crops,
+                &line,
+                cop_desired,
+                &m.cop_sole,
+                &self.grid,
+            );
+            update.last_decision = Some(d);
+            if d == CropDecision::Cropped {
+                update.cropped = true;
+                self.velocity.reset();
+                if let Some(e) = self.exploration.as_mut() {
+                    e.restart(time, m.cop_sole);
+                }
+            }
+        }
+
+        if let Some(e) = self.exploration.as_mut() {
+            update.cop_desired = e.desired_cop(time, &self.foothold);
+            if e.is_finished() {
+                self.exploration_time = Some(e.elapsed(time));
+                self.finish_line_fit();
+            }
+        }
+        update.phase = self.phase(time);
+        update
+    }
+
+    /// On an expected line, replace the foothold by a 1 cm strip along the fitted line,
+    /// cut to the sole.
+    fn finish_line_fit(&mut self) {
+        if self.kind != FootholdKind::Line {
+            return;
+        }
+        let mut buf = [Vector2::zeros(); HISTORY];
+        let n = self.history_ordered(&mut buf);
+        let Some(fit) = fit_line(&buf[..n], self.settings.line_fit_decay) else {
+            return;
+        };
+        self.line = Some(fit);
+        let d = fit.direction;
+        let normal = Vector2::new(-d.y, d.x) * STRIP_HALF_WIDTH;
+        let far = d * 1.0;
+        let strip = ConvexPolygon::hull(&[
+            fit.point - far + normal,
+            fit.point - far - normal,
+            fit.point + far - normal,
+            fit.point + far + normal,
+        ]);
+        // intersect the long strip with the sole by clipping at each sole edge
+        let mut cut = strip;
+        let v = self.full_sole.vertices();
+        for i in 0..v.len() {
+            cut = cut.clip_left_of(&v[i], &(v[(i + 1) % v.len()] - v[i]));
+        }
+        if !cut.is_empty() {
+            self.foothold = cut;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sole() -> ConvexPolygon {
+        ConvexPolygon::hull(&[
+            Vector2::new(-0.0905, 0.0669),
+            Vector2::new(-0.0905, -0.0669),
+            Vector2::new(0.1725, 0.0669),
+            Vector2::new(0.1725, -0.0669),
+        ])
+    }
+
+    /// A foot on a ridge along x at y = 0.01: a toy plant where the measured CoP follows the
+    /// desired one but cannot pass the ridge, and the foot rolls when asked to.
+    #[test]
+    fn exploration_on_a_line_crops_and_fits_the_ridge() {
+        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
+        est.touchdown(0.0, Some((&sole(), FootholdKind::Line)), true);
+        let ridge_y = 0.01;
+        let dt = 1e-3;
+        let mut cop_desired: Vector2<f64> = Vector2::new(0.0, 0.0);
+        let mut t = 0.0;
+        while t < 12.0 && est.phase(t) != ExplorationPhase::Done {
+            t += dt;
+            // the CoP can only be on the ridge (plus a little noise)
+            let wobble = 2e-4 * (t * 50.0).sin();
+            let cop = Vector2::new(cop_desired.x.clamp(-0.09, 0.17), ridge_y + wobble);
+            // the foot rolls about the ridge towards the desired CoP side
+            let roll = if (cop_desired.y - ridge_y).abs() > 0.004 {
+                (cop_desired.y - ridge_y).signum() * -1.0
+            } else {
+                0.0
+            };
+            let m = FootMeasurement {
+                cop_sole: cop,
+                fz: 800.0,
+                omega_world: Vector3::new(roll, 0.0, 0.0),
+                sole_orientation: UnitQuaternion::identity(),
+                ground_normal_world: Vector3::z(),
+            };
+            let u = est.update(t, dt, &m, &cop_desired);
+            if let Some(c) = u.cop_desired {
+                cop_desired = c;
+            }
+        }
+        assert_eq!(
+            est.phase(t),
+            ExplorationPhase::Done,
+            "exploration did not finish"
+        );
+        assert!(est.crops() >= 1 && est.crops() <= 6);
+        let line = est.fitted_line().expect("a line was fitted");
+        assert!(line.direction.x.abs() > 0.999);
+        assert!(
+            (line.point.y - ridge_y).abs() < 1e-3,
+            "line offset {}",
+            line.point.y - ridge_y
+        );
+        // the foothold is now a 1 cm strip on the ridge
+        let f = est.foothold();
+        assert!(f
+            .vertices()
+            .iter()
+            .all(|v| (v.y - ridge_y).abs() < STRIP_HALF_WIDTH + 1e-3));
+        assert_eq!(est.contact_points().len(), 4);
+        let hull = est.cop_hull();
+        assert!(hull.vertices().iter().all(|v| (v.y - ridge_y).abs() < 1e-3));
+    }
+
+    #[test]
+    fn touchdown_without_expectation_starts_from_the_full_sole() {
+        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
+        est.touchdown(0.0, None, false);
+        assert_eq!(*est.foothold(), sole());
+        assert_eq!(est.phase(0.1), ExplorationPhase::None);
+    }
+}

@@ -1,0 +1,16 @@
+//! Foothold exploration and detection (paper §III; DESIGN §4, steps 1-8).
+
+pub mod contact_points;
+pub mod cop_grid;
+pub mod crop;
+pub mod estimator;
+pub mod explore;
+pub mod line_fit;
+pub mod line_of_rotation;
+pub mod rotation_geometric;
+pub mod rotation_velocity;
+
+pub use estimator::{
+    ExplorationPhase, FootMeasurement, FootholdEstimator, FootholdEstimatorSettings,
+    FootholdUpdate, RotationDetectors,
+};
