@@ -310,7 +310,11 @@ impl<K: LegKinematics> Estimator<K> {
         let usable = q_ok && imu.world_r_pelvis.is_some();
         if reinit {
             if usable {
-                self.initialise(imu.world_r_pelvis.unwrap_or_default(), qd_ok);
+                self.initialise(
+                    imu.world_r_pelvis.unwrap_or_default(),
+                    imu.angular_velocity_pelvis,
+                    qd_ok,
+                );
                 faults |= faults::REINITIALISED;
             } else {
                 // Nothing to initialise from; publish the placeholder, flagged.
@@ -335,7 +339,12 @@ impl<K: LegKinematics> Estimator<K> {
 
     /// (Re-)initialise from the IMU orientation and the kinematics, with the
     /// lowest sole in contact (or the lowest sole) on the ground z = 0.
-    fn initialise(&mut self, world_r_pelvis: UnitQuaternion<f64>, qd_ok: bool) {
+    fn initialise(
+        &mut self,
+        world_r_pelvis: UnitQuaternion<f64>,
+        omega_pelvis: Option<Vector3<f64>>,
+        qd_ok: bool,
+    ) {
         self.orientation.reset(world_r_pelvis);
         let qd0 = if qd_ok { self.ws.qd } else { [0.0; NUM_JOINTS] };
         self.joints.reset(&self.ws.q, &qd0);
@@ -353,9 +362,14 @@ impl<K: LegKinematics> Estimator<K> {
         let p0 = Vector3::new(x0, y0, -lowest);
         self.base.reset(p0, 1e-3, 0.05, self.settings.accel_bias_initial_sigma);
         self.odometry.release_all();
+        // Start moving if the legs say so: one odometry velocity update.
+        let omega_world = omega_pelvis.map(|w| world_r_pelvis * w);
+        if let (true, Some(omega_world)) = (qd_ok, omega_world) {
+            self.odometry_updates(&r.into_inner(), &omega_world);
+        }
         self.initialised = true;
         self.status.reinitialisations += 1;
-        self.fill_output(world_r_pelvis, Vector3::zeros());
+        self.fill_output(world_r_pelvis, omega_world.unwrap_or_default());
     }
 
     /// One nominal tick.
@@ -388,34 +402,41 @@ impl<K: LegKinematics> Estimator<K> {
 
         if q_ok {
             self.kinematics.soles(&self.joints.q, &mut self.ws.soles);
-            for side in 0..2 {
-                if !self.status.in_contact[side] {
-                    self.odometry.release(side);
-                    continue;
-                }
-                let legs = self.leg_joints[side];
-                let mut qd_leg = [0.0; 6];
-                for (j, &k) in legs.iter().enumerate() {
-                    qd_leg[j] = self.joints.qd[k];
-                }
-                let foot = FootInput {
-                    sole: &self.ws.soles[side],
-                    qd_leg: &qd_leg,
-                    cop_sole: self.status.cop_sole[side],
-                };
-                let p_est = self.base.position();
-                let m = self.odometry.measure(side, &foot, &r, &omega_world, &p_est);
-                self.base
-                    .update_velocity(&m.pelvis_velocity_world, self.settings.odometry_velocity_noise_m_s);
-                if let Some(p) = m.pelvis_position_world {
-                    self.base
-                        .update_position(&p, self.settings.odometry_position_noise_m);
-                }
-            }
+            self.odometry_updates(&r, &omega_world);
         } else {
             self.odometry.release_all();
         }
         self.fill_output(world_r_pelvis, omega_world);
+    }
+
+    /// Leg odometry from each foot in contact, fused into the base filter
+    /// (the soles in `ws` must be current).
+    fn odometry_updates(&mut self, r: &nalgebra::Matrix3<f64>, omega_world: &Vector3<f64>) {
+        for side in 0..2 {
+            if !self.status.in_contact[side] {
+                self.odometry.release(side);
+                continue;
+            }
+            let mut qd_leg = [0.0; 6];
+            for (j, &k) in self.leg_joints[side].iter().enumerate() {
+                qd_leg[j] = self.joints.qd[k];
+            }
+            let foot = FootInput {
+                sole: &self.ws.soles[side],
+                qd_leg: &qd_leg,
+                cop_sole: self.status.cop_sole[side],
+            };
+            let p_est = self.base.position();
+            let m = self.odometry.measure(side, &foot, r, omega_world, &p_est);
+            self.base.update_velocity(
+                &m.pelvis_velocity_world,
+                self.settings.odometry_velocity_noise_m_s,
+            );
+            if let Some(p) = m.pelvis_position_world {
+                self.base
+                    .update_position(&p, self.settings.odometry_position_noise_m);
+            }
+        }
     }
 
     fn fill_output(&mut self, world_r_pelvis: UnitQuaternion<f64>, omega_world: Vector3<f64>) {

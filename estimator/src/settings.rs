@@ -67,7 +67,7 @@ impl Default for EstimatorSettings {
             orientation_correction_rate_hz: 5.0,
             joint_position_noise_rad: 2e-4,
             joint_velocity_noise_rad_s: 0.02,
-            joint_acceleration_noise: 300.0,
+            joint_acceleration_noise: 1.0,
             accel_noise: 0.3,
             accel_bias_walk: 1e-3,
             accel_bias_initial_sigma: 0.1,

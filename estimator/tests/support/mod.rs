@@ -160,13 +160,14 @@ impl Message {
     }
 }
 
-/// The nominal standing posture, soles flat: hpy -0.3, kny 0.6, aky -0.3.
+/// The nominal standing posture, soles flat: hpy -0.5, kny 1.0, aky -0.5
+/// (bent enough that the sway never straightens a knee).
 pub fn standing_q() -> [f64; NUM_JOINTS] {
     let mut q = [0.0; NUM_JOINTS];
     for base in [18, 24] {
-        q[base + 2] = -0.3;
-        q[base + 3] = 0.6;
-        q[base + 4] = -0.3;
+        q[base + 2] = -0.5;
+        q[base + 3] = 1.0;
+        q[base + 4] = -0.5;
     }
     q
 }
