@@ -1,0 +1,56 @@
+//! Generates the Rust message types from `lcm/*.lcm` with our own lcmgen.
+//! Also generates the reference probe types (`<reference>/lcm/*.lcm`) into
+//! `probe.rs` for this crate's tests; when the reference data is absent that
+//! file is a `compile_error!`, so only the tests that need it fail.
+
+use std::path::{Path, PathBuf};
+
+fn main() {
+    let manifest =
+        PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
+    let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
+    let lcm_dir = manifest.join("lcm");
+    println!("cargo:rerun-if-changed={}", lcm_dir.display());
+
+    let schema = match lcmgen::Schema::from_dir(&lcm_dir) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("lcmtypes: {e}");
+            std::process::exit(1);
+        }
+    };
+    for f in lcmgen::Schema::lcm_files_in(&lcm_dir).unwrap_or_default() {
+        println!("cargo:rerun-if-changed={}", f.display());
+    }
+    let code = lcmgen::generate_rust(&schema, &lcmgen::GenOptions::default()).single_file();
+    write(&out.join("lcmtypes.rs"), &code);
+
+    // Probe types for the reference vectors (tests only).
+    println!("cargo:rerun-if-env-changed=FOOTHOLD_REFERENCE");
+    let reference = std::env::var_os("FOOTHOLD_REFERENCE")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| manifest.join("../../shared/reference"));
+    let probe_dir = reference.join("lcm");
+    println!("cargo:rerun-if-changed={}", probe_dir.display());
+    let probe = match lcmgen::Schema::from_dir(&probe_dir) {
+        Ok(s) => lcmgen::generate_rust(&s, &lcmgen::GenOptions::default()).single_file(),
+        Err(e) => format!(
+            "compile_error!({:?});\n",
+            format!(
+                "reference LCM types not usable ({e}); set FOOTHOLD_REFERENCE to the reference directory (it holds lcm/*.lcm)"
+            )
+        ),
+    };
+    write(&out.join("probe.rs"), &probe);
+}
+
+fn write(path: &Path, text: &str) {
+    // Only touch the file when it changes, to keep dependants from rebuilding.
+    if std::fs::read_to_string(path).ok().as_deref() == Some(text) {
+        return;
+    }
+    if let Err(e) = std::fs::write(path, text) {
+        eprintln!("lcmtypes: writing {}: {e}", path.display());
+        std::process::exit(1);
+    }
+}
