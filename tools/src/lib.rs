@@ -1,1 +1,9 @@
-//! tools (placeholder until its issue lands).
+//! foothold operator tools: one CLI (`foothold`) to run a session, watch
+//! LCM traffic, plan and commit footsteps, push the robot, and record and
+//! plot logs. The binary is a thin layer over these modules; each keeps its
+//! state apart from its drawing so tests drive it without a terminal.
+
+pub mod cli;
+pub mod run;
+pub mod session;
+pub mod util;

@@ -1,0 +1,201 @@
+//! `foothold run`: start the session, watch it, stop it cleanly.
+
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+
+use crate::cli::RunArgs;
+use crate::session::{
+    ui, ProcessSpec, ProgramSearch, RestartPolicy, RunMonitor, Session, SessionFile,
+    SessionSettings,
+};
+use crate::util::utc_stamp;
+
+/// The robot processes in start order, each restarted on failure.
+pub const DEFAULT_PROCESSES: [&str; 4] = ["sim", "estimator", "controller", "planner"];
+
+/// The default process list: the four robot processes, found next to this
+/// executable or on $PATH.
+pub fn default_specs(search: &ProgramSearch, args: &RunArgs) -> Result<Vec<ProcessSpec>> {
+    let mut specs = Vec::new();
+    for name in DEFAULT_PROCESSES {
+        let program = search.find(name).with_context(|| {
+            format!("the {name} binary is needed; build it with `cargo build --release -p {name}` or pass --bin-dir")
+        })?;
+        let mut spec = ProcessSpec::new(name, program).restart(RestartPolicy::on_failure_default());
+        if let Some(s) = &args.scenario {
+            if name == "sim" || name == "planner" {
+                spec = spec.args(["--scenario", s.as_str()]);
+            }
+        }
+        if name == "sim" && args.realtime {
+            spec = spec.args(["--realtime"]);
+        }
+        specs.push(spec);
+    }
+    Ok(specs)
+}
+
+enum Frontend {
+    Tui(ratatui::DefaultTerminal),
+    Plain { next: Instant, period: Duration },
+}
+
+impl Frontend {
+    fn restore(&mut self) {
+        if let Frontend::Tui(_) = self {
+            ratatui::restore();
+        }
+    }
+}
+
+pub fn run(lcm_url: &str, args: RunArgs) -> Result<()> {
+    let search = ProgramSearch::from_env(args.bin_dir.as_deref());
+    let specs = match &args.session {
+        Some(path) => SessionFile::load(path)
+            .and_then(|f| f.into_specs(&search))
+            .with_context(|| format!("session file {}", path.display()))?,
+        None => default_specs(&search, &args)?,
+    };
+    let run_dir = args
+        .run_dir
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(utc_stamp(std::time::SystemTime::now())));
+    let kill_timeout = Duration::try_from_secs_f64(args.kill_timeout)
+        .context("--kill-timeout must be a non-negative number of seconds")?;
+    let duration = args
+        .duration
+        .map(Duration::try_from_secs_f64)
+        .transpose()
+        .context("--duration must be a non-negative number of seconds")?;
+    let period = Duration::try_from_secs_f64(args.status_period.max(0.05))
+        .context("--status-period must be a positive number of seconds")?;
+
+    // Signals set a flag; the loop below notices within one tick.
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [
+        signal_hook::consts::SIGINT,
+        signal_hook::consts::SIGTERM,
+        signal_hook::consts::SIGHUP,
+    ] {
+        signal_hook::flag::register(sig, Arc::clone(&stop))
+            .with_context(|| format!("installing the handler for signal {sig}"))?;
+    }
+
+    let settings = SessionSettings::new(&run_dir, lcm_url).kill_timeout(kill_timeout);
+    let t0 = Instant::now();
+    let (mut session, events) = Session::start(specs, settings, t0)?;
+    let mut events_log = std::fs::File::create(run_dir.join("session.log"))
+        .with_context(|| format!("creating {}", run_dir.join("session.log").display()))?;
+    let mut monitor = RunMonitor::new(format!("foothold run {}", run_dir.display()), t0);
+    monitor.set_rows(session.rows());
+    let mut record = |monitor: &mut RunMonitor, now: Instant, text: String, tui: bool| {
+        let t = now.saturating_duration_since(t0).as_secs_f64();
+        let _ = writeln!(events_log, "[{t:7.1}s] {text}");
+        if !tui {
+            println!("[{t:7.1}s] {text}");
+        }
+        monitor.event(now, text);
+    };
+
+    let use_tui = !args.no_tui && std::io::stdout().is_terminal();
+    let mut front = if use_tui {
+        Frontend::Tui(ratatui::try_init().context("starting the terminal UI (try --no-tui)")?)
+    } else {
+        Frontend::Plain { next: t0, period }
+    };
+    record(
+        &mut monitor,
+        t0,
+        format!("session in {} on {lcm_url}", run_dir.display()),
+        use_tui,
+    );
+    for e in &events {
+        record(&mut monitor, t0, e.to_string(), use_tui);
+    }
+
+    let result = (|| -> Result<&'static str> {
+        loop {
+            let now = Instant::now();
+            if stop.load(Ordering::Relaxed) {
+                return Ok("signal");
+            }
+            if duration.is_some_and(|d| now.duration_since(t0) >= d) {
+                return Ok("duration reached");
+            }
+            for e in session.poll(now) {
+                record(&mut monitor, now, e.to_string(), use_tui);
+            }
+            monitor.set_rows(session.rows());
+            if session.all_ended() {
+                return Ok("every process ended");
+            }
+            match &mut front {
+                Frontend::Tui(term) => {
+                    term.draw(|f| ui::draw(f, &monitor, now))
+                        .context("drawing the terminal UI")?;
+                    if poll_keys(Duration::from_millis(100))? {
+                        return Ok("quit key");
+                    }
+                }
+                Frontend::Plain { next, period } => {
+                    if now >= *next {
+                        for line in ui::plain_table(&monitor, now) {
+                            println!("{line}");
+                        }
+                        *next = now + *period;
+                    }
+                    std::thread::sleep(Duration::from_millis(50));
+                }
+            }
+        }
+    })();
+    front.restore();
+
+    let why = match &result {
+        Ok(w) => (*w).to_string(),
+        Err(e) => format!("error: {e:#}"),
+    };
+    let now = Instant::now();
+    record(&mut monitor, now, format!("shutting down ({why})"), false);
+    let report = session.shutdown();
+    record(
+        &mut monitor,
+        Instant::now(),
+        format!(
+            "stopped: {} ended on SIGTERM, {} killed",
+            report.terminated.len(),
+            report.killed.len()
+        ),
+        false,
+    );
+    if !report.killed.is_empty() {
+        record(
+            &mut monitor,
+            Instant::now(),
+            format!("SIGKILLed after the timeout: {}", report.killed.join(", ")),
+            false,
+        );
+    }
+    println!("run directory: {}", run_dir.display());
+    result.map(|_| ())
+}
+
+/// True when the operator asked to quit (q, Esc or Ctrl-C in raw mode).
+fn poll_keys(timeout: Duration) -> Result<bool> {
+    use ratatui::crossterm::event::{self, Event, KeyCode, KeyEventKind, KeyModifiers};
+    if !event::poll(timeout).context("reading the terminal")? {
+        return Ok(false);
+    }
+    if let Event::Key(k) = event::read().context("reading the terminal")? {
+        if k.kind == KeyEventKind::Press {
+            return Ok(matches!(k.code, KeyCode::Char('q') | KeyCode::Esc)
+                || (k.code == KeyCode::Char('c') && k.modifiers.contains(KeyModifiers::CONTROL)));
+        }
+    }
+    Ok(false)
+}
