@@ -9,6 +9,7 @@ pub mod codegen;
 pub mod java;
 pub use java::build_spy_jar;
 pub mod parse;
+pub mod sample;
 pub mod schema;
 pub mod typedb;
 
