@@ -157,9 +157,15 @@ fn diagnose_udpm(target: UdpmTarget, stage: &str) -> (String, String) {
     let connect = UdpSocket::bind((Ipv4Addr::UNSPECIFIED, 0))
         .and_then(|s| s.connect((target.group, target.port)));
     if let Err(e) = connect {
+        let lo_down = interface_flags("lo").is_some_and(|f| f & IFF_UP == 0);
+        let hint = if lo_down {
+            format!("bring loopback up: `ip link set lo up`; then {ROUTE_HINT}")
+        } else {
+            ROUTE_HINT.to_owned()
+        };
         return (
             format!("no route to multicast group {} ({e})", target.group),
-            ROUTE_HINT.to_owned(),
+            hint,
         );
     }
     let route = route_interface(target.group);
@@ -209,11 +215,16 @@ fn route_interface(addr: Ipv4Addr) -> Option<String> {
     best.map(|(_, iface)| iface)
 }
 
-fn interface_has_multicast(iface: &str) -> Option<bool> {
-    const IFF_MULTICAST: u32 = 0x1000;
+const IFF_UP: u32 = 0x1;
+const IFF_MULTICAST: u32 = 0x1000;
+
+fn interface_flags(iface: &str) -> Option<u32> {
     let flags = std::fs::read_to_string(format!("/sys/class/net/{iface}/flags")).ok()?;
-    let flags = u32::from_str_radix(flags.trim().trim_start_matches("0x"), 16).ok()?;
-    Some(flags & IFF_MULTICAST != 0)
+    u32::from_str_radix(flags.trim().trim_start_matches("0x"), 16).ok()
+}
+
+fn interface_has_multicast(iface: &str) -> Option<bool> {
+    interface_flags(iface).map(|f| f & IFF_MULTICAST != 0)
 }
 
 #[cfg(test)]
