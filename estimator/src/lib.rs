@@ -15,11 +15,13 @@ pub mod estimator;
 pub mod joint_velocity_filter;
 pub mod kinematics;
 pub mod leg_odometry;
+pub mod model_kinematics;
 pub mod orientation_filter;
 pub mod settings;
 
 pub use contact_detector::Wrench;
 pub use estimator::{faults, Estimator, EstimatorStatus, RobotStateEstimate, SensorsIn};
+pub use model_kinematics::ModelKinematics;
 pub use kinematics::{LegKinematics, SoleKinematics, LEFT, NUM_JOINTS, RIGHT};
 pub use orientation_filter::ImuSample;
 pub use settings::EstimatorSettings;

@@ -3,7 +3,7 @@
 
 mod support;
 
-use estimator::{faults, Estimator, EstimatorSettings};
+use estimator::{faults, Estimator, EstimatorSettings, LegKinematics, ModelKinematics, SoleKinematics};
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 use support::*;
 
@@ -52,6 +52,29 @@ fn leg_chain_matches_pinocchio_reference() {
     }
 }
 
+/// The product's kinematics (the `model` crate) against the independent chain.
+#[test]
+fn model_kinematics_match_the_independent_chain() {
+    let mut mk = ModelKinematics::atlas().expect("atlas model");
+    assert_eq!(mk.leg_joints(), LegChain.leg_joints());
+    let mut rng = Noise::new(3);
+    let mut out = [SoleKinematics::default(); 2];
+    for _ in 0..200 {
+        let mut q = [0.0; 30];
+        for v in q.iter_mut() {
+            *v = rng.gauss(0.6);
+        }
+        mk.soles(&q, &mut out);
+        for side in 0..2 {
+            let want = LegChain::sole(side, &q);
+            let got = &out[side];
+            assert!((got.pelvis_t_sole.translation.vector - want.pelvis_t_sole.translation.vector).norm() < 1e-12);
+            assert!(got.pelvis_t_sole.rotation.angle_to(&want.pelvis_t_sole.rotation) < 1e-9);
+            assert!((got.jacobian_pelvis - want.jacobian_pelvis).norm() < 1e-12, "jacobian {side}");
+        }
+    }
+}
+
 struct Errors {
     velocity_rms_m_s: f64,
     orientation_max_deg: f64,
@@ -64,7 +87,11 @@ struct Errors {
 /// Run the estimator along `robot` for `seconds` and measure its errors
 /// (after a 0.5 s settling time).
 fn run(robot: &mut SwayRobot, seconds: f64, noise: SensorNoise, seed: u64) -> Errors {
-    let mut est = Estimator::new(EstimatorSettings::default(), LegChain, joint_names()).unwrap();
+    run_with(LegChain, robot, seconds, noise, seed)
+}
+
+fn run_with<K: LegKinematics>(kin: K, robot: &mut SwayRobot, seconds: f64, noise: SensorNoise, seed: u64) -> Errors {
+    let mut est = Estimator::new(EstimatorSettings::default(), kin, joint_names()).unwrap();
     let mut rng = Noise::new(seed);
     let n = (seconds * 1000.0) as i64;
     let (mut sv, mut sw, mut sj, mut sjr, mut count) = (0.0, 0.0, 0.0, 0.0, 0.0);
@@ -148,4 +175,13 @@ fn standing_still_drifts_less_than_a_centimetre_in_10_s() {
     let e = run(&mut still, 10.0, SensorNoise::typical(), 11);
     eprintln!("standing: position max {:.5} m, v rms {:.4}", e.position_max_m, e.velocity_rms_m_s);
     assert!(e.position_max_m < 0.01, "drift {}", e.position_max_m);
+}
+
+#[test]
+fn noisy_sway_through_the_model_crate() {
+    let mut robot = SwayRobot::new();
+    let e = run_with(ModelKinematics::atlas().unwrap(), &mut robot, 5.0, SensorNoise::typical(), 8);
+    assert!(e.velocity_rms_m_s < 0.02, "velocity rms {}", e.velocity_rms_m_s);
+    assert!(e.orientation_max_deg < 0.5, "orientation {}", e.orientation_max_deg);
+    assert!(e.position_max_m < 0.01, "position {}", e.position_max_m);
 }
