@@ -42,6 +42,15 @@ fn main() {
         ),
     };
     write(&out.join("probe.rs"), &probe);
+
+    // lcmgen's edge-case types (the whole type language), for tests only.
+    let edge_dir = manifest.join("../lcmgen/tests/data");
+    println!("cargo:rerun-if-changed={}", edge_dir.display());
+    let edge = match lcmgen::Schema::from_dir(&edge_dir) {
+        Ok(s) => lcmgen::generate_rust(&s, &lcmgen::GenOptions::default()).single_file(),
+        Err(e) => format!("compile_error!({:?});\n", e.to_string()),
+    };
+    write(&out.join("edge.rs"), &edge);
 }
 
 fn write(path: &Path, text: &str) {
