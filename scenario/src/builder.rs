@@ -3,7 +3,8 @@
 
 use crate::file::{validate, ScenarioError};
 use crate::model::{
-    tilted_block_pose, FootholdPrior, Goal, MapError, PlanHints, Push, RobotStart, Scenario, SensorNoise,
+    tilted_block_pose, FootholdPrior, Goal, MapError, PlanHints, Push, RobotStart, Scenario,
+    SensorNoise,
 };
 use crate::terrain::{ObjectKind, TerrainObject};
 
@@ -77,7 +78,14 @@ impl ScenarioBuilder {
         self
     }
 
-    pub fn push(mut self, time: f64, body: &str, force: [f64; 3], point: [f64; 3], duration: f64) -> Self {
+    pub fn push(
+        mut self,
+        time: f64,
+        body: &str,
+        force: [f64; 3],
+        point: [f64; 3],
+        duration: f64,
+    ) -> Self {
         self.s.pushes.push(Push {
             time,
             body: body.to_string(),
@@ -148,7 +156,12 @@ impl ScenarioBuilder {
     pub fn line_block(self, name: &str, edge_mid: [f64; 3], yaw: f64, tilt_sign: f64) -> Self {
         let tilt = tilt_sign.signum() * std::f64::consts::FRAC_PI_4;
         let pose = tilted_block_pose(edge_mid, yaw, tilt, CINDER_BLOCK);
-        self.object(TerrainObject::from_pose(name, ObjectKind::Block, &pose, CINDER_BLOCK))
+        self.object(TerrainObject::from_pose(
+            name,
+            ObjectKind::Block,
+            &pose,
+            CINDER_BLOCK,
+        ))
     }
 
     /// A post with a 2 x 2 cm top at `top` (world), 0.5 m tall.

@@ -20,11 +20,26 @@ pub const PIT_FLOOR_Z: f64 = -0.5;
 /// Names and one-line descriptions of the embedded scenarios.
 pub const EMBEDDED: [(&str, &str); 7] = [
     ("flat", "flat ground, walk 2 m forward"),
-    ("lines", "two rows of cinder blocks tilted 45 deg, each foot on an edge (paper Fig. 1)"),
-    ("lines-unknown", "`lines`, but the plan expects full footholds: lines must be found by exploration"),
-    ("lines-map-error", "`lines` with one left block 2 cm off in the published map"),
-    ("random-lines", "randomly yawed line stones over a pit, from the seed"),
-    ("point", "full footholds for the right foot, 2x2 cm posts for the left"),
+    (
+        "lines",
+        "two rows of cinder blocks tilted 45 deg, each foot on an edge (paper Fig. 1)",
+    ),
+    (
+        "lines-unknown",
+        "`lines`, but the plan expects full footholds: lines must be found by exploration",
+    ),
+    (
+        "lines-map-error",
+        "`lines` with one left block 2 cm off in the published map",
+    ),
+    (
+        "random-lines",
+        "randomly yawed line stones over a pit, from the seed",
+    ),
+    (
+        "point",
+        "full footholds for the right foot, 2x2 cm posts for the left",
+    ),
     ("push", "flat ground walk with a lateral and a forward push"),
 ];
 
@@ -97,15 +112,27 @@ fn lines(name: &str) -> Result<ScenarioBuilder, ScenarioError> {
     let len = crate::builder::CINDER_BLOCK[0];
     let x_out = x0 + n as f64 * len;
     let mut b = pit(Scenario::builder(name), x0, x_out)
-        .description("Two rows of cinder blocks tilted 45 deg so each foot lands on an edge (paper Fig. 1).")
+        .description(
+            "Two rows of cinder blocks tilted 45 deg so each foot lands on an edge (paper Fig. 1).",
+        )
         .goal(x_out + 0.45, 0.0, 0.0)
         .expected_steps(14)
         .time_limit(90.0);
     for i in 0..n {
         let x = x0 + (i as f64 + 0.5) * len;
         b = b
-            .line_block(&format!("left-{i}"), [x, 0.5 * LINE_ROW_SPACING, LINE_EDGE_HEIGHT], 0.0, 1.0)
-            .line_block(&format!("right-{i}"), [x, -0.5 * LINE_ROW_SPACING, LINE_EDGE_HEIGHT], 0.0, -1.0);
+            .line_block(
+                &format!("left-{i}"),
+                [x, 0.5 * LINE_ROW_SPACING, LINE_EDGE_HEIGHT],
+                0.0,
+                1.0,
+            )
+            .line_block(
+                &format!("right-{i}"),
+                [x, -0.5 * LINE_ROW_SPACING, LINE_EDGE_HEIGHT],
+                0.0,
+                -1.0,
+            );
     }
     Ok(b)
 }
@@ -154,7 +181,11 @@ pub fn random_lines(seed: u64) -> Result<ScenarioBuilder, ScenarioError> {
             let y = sign * 0.5 * LINE_ROW_SPACING + rng.uniform(-0.03, 0.03);
             let z = LINE_EDGE_HEIGHT + rng.uniform(-0.02, 0.02);
             let yaw = rng.uniform(-0.4, 0.4);
-            let tilt = if rng.uniform(0.0, 1.0) < 0.5 { -1.0 } else { 1.0 };
+            let tilt = if rng.uniform(0.0, 1.0) < 0.5 {
+                -1.0
+            } else {
+                1.0
+            };
             b = b.line_block(&format!("{side}-{i}"), [x, y, z], yaw, tilt);
         }
     }
@@ -169,19 +200,29 @@ fn point() -> Result<ScenarioBuilder, ScenarioError> {
     let x_out = x_in + 0.4 * posts as f64 + 0.25;
     let mut b = pit(Scenario::builder("point"), x_in, x_out)
         .description("Full footholds alternating with 2x2 cm posts over a pit.")
-        .platform("strip", [x_in, x_out], [-0.5 * LINE_ROW_SPACING - 0.1, -0.5 * LINE_ROW_SPACING + 0.1], 0.0)
+        .platform(
+            "strip",
+            [x_in, x_out],
+            [-0.5 * LINE_ROW_SPACING - 0.1, -0.5 * LINE_ROW_SPACING + 0.1],
+            0.0,
+        )
         .goal(x_out + 0.45, 0.0, 0.0)
         .expected_steps(12)
         .time_limit(90.0);
     for i in 0..posts {
-        b = b.post(&format!("post-{i}"), [x_in + 0.25 + 0.4 * i as f64, 0.5 * LINE_ROW_SPACING, 0.0]);
+        b = b.post(
+            &format!("post-{i}"),
+            [x_in + 0.25 + 0.4 * i as f64, 0.5 * LINE_ROW_SPACING, 0.0],
+        );
     }
     Ok(b)
 }
 
 fn push() -> Result<ScenarioBuilder, ScenarioError> {
     Ok(Scenario::builder("push")
-        .description("Flat ground walk with a lateral push to the pelvis and a forward push to the chest.")
+        .description(
+            "Flat ground walk with a lateral push to the pelvis and a forward push to the chest.",
+        )
         .ground(0.0)
         .goal(2.0, 0.0, 0.0)
         .expected_steps(10)

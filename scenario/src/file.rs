@@ -50,7 +50,9 @@ impl ScenarioError {
 
     fn with_origin(mut self, o: &str) -> Self {
         match &mut self {
-            ScenarioError::Parse { origin, .. } | ScenarioError::Invalid { origin, .. } => *origin = Some(o.to_string()),
+            ScenarioError::Parse { origin, .. } | ScenarioError::Invalid { origin, .. } => {
+                *origin = Some(o.to_string())
+            }
             _ => {}
         }
         self
@@ -113,7 +115,10 @@ pub fn validate(s: &Scenario) -> Result<(), (String, String)> {
         if v.iter().all(|x| x.is_finite() && *x > 0.0) {
             Ok(())
         } else {
-            Err((field.to_string(), format!("must be positive and finite, got {v:?}")))
+            Err((
+                field.to_string(),
+                format!("must be positive and finite, got {v:?}"),
+            ))
         }
     };
     if s.name.trim().is_empty() {
@@ -148,22 +153,34 @@ pub fn validate(s: &Scenario) -> Result<(), (String, String)> {
         ("joint_effort", &s.sensors.joint_effort),
         ("imu_orientation", &s.sensors.imu_orientation),
         ("imu_angular_velocity", &s.sensors.imu_angular_velocity),
-        ("imu_linear_acceleration", &s.sensors.imu_linear_acceleration),
+        (
+            "imu_linear_acceleration",
+            &s.sensors.imu_linear_acceleration,
+        ),
         ("foot_force", &s.sensors.foot_force),
         ("foot_torque", &s.sensors.foot_torque),
     ];
     for (name, c) in channels {
         if !(c.std.is_finite() && c.std >= 0.0) {
-            return Err((format!("sensors.{name}.std"), format!("must be >= 0, got {}", c.std)));
+            return Err((
+                format!("sensors.{name}.std"),
+                format!("must be >= 0, got {}", c.std),
+            ));
         }
         finite(&format!("sensors.{name}.bias"), &[c.bias])?;
         if !(c.delay.is_finite() && (0.0..=1.0).contains(&c.delay)) {
-            return Err((format!("sensors.{name}.delay"), format!("must be within 0..1 s, got {}", c.delay)));
+            return Err((
+                format!("sensors.{name}.delay"),
+                format!("must be within 0..1 s, got {}", c.delay),
+            ));
         }
     }
     for (i, p) in s.pushes.iter().enumerate() {
         if !(p.time.is_finite() && p.time >= 0.0) {
-            return Err((format!("push[{i}].time"), format!("must be >= 0, got {}", p.time)));
+            return Err((
+                format!("push[{i}].time"),
+                format!("must be >= 0, got {}", p.time),
+            ));
         }
         positive(&format!("push[{i}].duration"), &[p.duration])?;
         finite(&format!("push[{i}].force"), &p.force)?;
@@ -178,7 +195,10 @@ pub fn validate(s: &Scenario) -> Result<(), (String, String)> {
             return Err((format!("terrain[{i}].name"), "must not be empty".into()));
         }
         if !names.insert(o.name.as_str()) {
-            return Err((format!("terrain[{i}].name"), format!("`{}` is used twice", o.name)));
+            return Err((
+                format!("terrain[{i}].name"),
+                format!("`{}` is used twice", o.name),
+            ));
         }
         finite(&format!("terrain[{i}].center"), &o.center)?;
         finite(&format!("terrain[{i}].rpy"), &o.rpy)?;
@@ -187,7 +207,10 @@ pub fn validate(s: &Scenario) -> Result<(), (String, String)> {
     for (i, e) in s.map_errors.iter().enumerate() {
         for n in &e.objects {
             if !names.contains(n.as_str()) {
-                return Err((format!("map_error[{i}].objects"), format!("no terrain object named `{n}`")));
+                return Err((
+                    format!("map_error[{i}].objects"),
+                    format!("no terrain object named `{n}`"),
+                ));
             }
         }
         finite(&format!("map_error[{i}].offset"), &e.offset)?;
@@ -228,7 +251,11 @@ fn locate(text: &str, field: &str) -> Option<usize> {
         return key_line(0, &key);
     }
     // The table header for the remaining parts.
-    let header_name = parts.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(".");
+    let header_name = parts
+        .iter()
+        .map(|(n, _)| n.as_str())
+        .collect::<Vec<_>>()
+        .join(".");
     let index = parts.last().and_then(|(_, i)| *i);
     let header = match index {
         Some(n) => lines

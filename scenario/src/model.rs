@@ -252,7 +252,12 @@ impl Scenario {
     pub fn start_pelvis(&self) -> Isometry3<f64> {
         let feet = self.start_feet();
         let mid = (feet[0].translation.vector + feet[1].translation.vector) * 0.5;
-        flat_pose(mid.x, mid.y, mid.z + self.robot.pelvis_height, self.robot.mid_feet[2])
+        flat_pose(
+            mid.x,
+            mid.y,
+            mid.z + self.robot.pelvis_height,
+            self.robot.mid_feet[2],
+        )
     }
 
     /// The terrain as the map publishes it: the truth with the scenario's map
@@ -265,7 +270,7 @@ impl Scenario {
                 let hit = if e.objects.is_empty() {
                     o.kind != ObjectKind::Ground
                 } else {
-                    e.objects.iter().any(|n| *n == o.name)
+                    e.objects.contains(&o.name)
                 };
                 if !hit {
                     continue;
@@ -299,8 +304,14 @@ pub fn flat_pose(x: f64, y: f64, z: f64, yaw: f64) -> Isometry3<f64> {
 /// its top edge runs through `edge_mid` (world) along direction `yaw`.
 /// With `tilt` = 45° both faces next to the edge slope at 45°, so a flat
 /// sole only touches the edge: a line contact.
-pub fn tilted_block_pose(edge_mid: [f64; 3], yaw: f64, tilt: f64, size: [f64; 3]) -> Isometry3<f64> {
-    let rot = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw) * UnitQuaternion::from_euler_angles(tilt, 0.0, 0.0);
+pub fn tilted_block_pose(
+    edge_mid: [f64; 3],
+    yaw: f64,
+    tilt: f64,
+    size: [f64; 3],
+) -> Isometry3<f64> {
+    let rot = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw)
+        * UnitQuaternion::from_euler_angles(tilt, 0.0, 0.0);
     let unplaced = Isometry3::from_parts(Translation3::identity(), rot);
     let b = TerrainBox::new(unplaced, size);
     // The top edge is the pair of highest vertices; its midpoint is what

@@ -57,7 +57,9 @@ pub fn convex_hull(points: &[Point2]) -> Vec<Point2> {
     }
     let lower_len = hull.len() + 1;
     for &p in pts.iter().rev().skip(1) {
-        while hull.len() >= lower_len && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 1e-15 {
+        while hull.len() >= lower_len
+            && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 1e-15
+        {
             hull.pop();
         }
         hull.push(p);
@@ -126,7 +128,9 @@ pub fn contains(poly: &[Point2], p: Point2, eps: f64) -> bool {
     (0..n).all(|i| {
         let a = poly[i];
         let b = poly[(i + 1) % n];
-        let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt().max(1e-12);
+        let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2))
+            .sqrt()
+            .max(1e-12);
         cross(a, b, p) / len >= -eps
     })
 }
@@ -138,7 +142,9 @@ pub fn vertex_mean(poly: &[Point2]) -> Point2 {
         return [f64::NAN, f64::NAN];
     }
     let n = poly.len() as f64;
-    let (sx, sy) = poly.iter().fold((0.0, 0.0), |(sx, sy), p| (sx + p[0], sy + p[1]));
+    let (sx, sy) = poly
+        .iter()
+        .fold((0.0, 0.0), |(sx, sy), p| (sx + p[0], sy + p[1]));
     [sx / n, sy / n]
 }
 

@@ -247,11 +247,14 @@ pub fn support_region_at(
         // Slivers along the sole's rim (a box corner barely under the
         // sole) carry nothing reliable given placement errors of centimetres.
         let piece_hull = polygon::convex_hull(&piece);
-        let too_thin = piece_hull.len() < 3 || polygon::min_width(&piece_hull) < settings.min_piece_width;
+        let too_thin =
+            piece_hull.len() < 3 || polygon::min_width(&piece_hull) < settings.min_piece_width;
         let too_short = polygon::principal_extents(&piece_hull).length < settings.min_piece_length;
         if !piece.is_empty() && !too_thin && !too_short {
             objects.push(i);
-            scratch.points.extend(piece.iter().map(|&p| pose.to_sole(p)));
+            scratch
+                .points
+                .extend(piece.iter().map(|&p| pose.to_sole(p)));
         }
     }
     if scratch.points.is_empty() {
@@ -353,7 +356,13 @@ mod tests {
         let t = TerrainGeometry::new(&[ground()]);
         let sole = SoleShape::atlas();
         let mut sc = SupportScratch::default();
-        let r = support_region(&t, &sole, &SolePose2::new(1.0, 2.0, 0.7), &SupportSettings::default(), &mut sc);
+        let r = support_region(
+            &t,
+            &sole,
+            &SolePose2::new(1.0, 2.0, 0.7),
+            &SupportSettings::default(),
+            &mut sc,
+        );
         assert_eq!(r.kind, FootholdKind::Full);
         assert!(r.sole_z.abs() < 1e-12);
         assert!((r.area - sole.contact_area()).abs() < 1e-9);
@@ -363,7 +372,13 @@ mod tests {
     fn nothing_under_the_sole_is_empty() {
         let t = TerrainGeometry::new(&[]);
         let mut sc = SupportScratch::default();
-        let r = support_region(&t, &SoleShape::atlas(), &SolePose2::new(0.0, 0.0, 0.0), &SupportSettings::default(), &mut sc);
+        let r = support_region(
+            &t,
+            &SoleShape::atlas(),
+            &SolePose2::new(0.0, 0.0, 0.0),
+            &SupportSettings::default(),
+            &mut sc,
+        );
         assert_eq!(r.kind, FootholdKind::Empty);
     }
 }

@@ -151,7 +151,8 @@ impl TerrainBox {
     /// Height of the box's top surface above the world point (x, y), if the
     /// vertical line through it meets the box (slab test in the box frame).
     pub fn top_height_at(&self, x: f64, y: f64) -> Option<f64> {
-        if x < self.aabb_min.x || x > self.aabb_max.x || y < self.aabb_min.y || y > self.aabb_max.y {
+        if x < self.aabb_min.x || x > self.aabb_max.x || y < self.aabb_min.y || y > self.aabb_max.y
+        {
             return None;
         }
         let inv = self.pose.inverse();
@@ -349,7 +350,11 @@ impl TerrainGeometry {
             for cy in y0..=y1 {
                 for &i in &self.cells[cx * self.dims[1] + cy] {
                     let b = &self.boxes[i];
-                    if b.aabb_max.x < min[0] || b.aabb_min.x > max[0] || b.aabb_max.y < min[1] || b.aabb_min.y > max[1] {
+                    if b.aabb_max.x < min[0]
+                        || b.aabb_min.x > max[0]
+                        || b.aabb_max.y < min[1]
+                        || b.aabb_min.y > max[1]
+                    {
                         continue;
                     }
                     if !out[first_small..].contains(&i) {
@@ -378,7 +383,11 @@ impl TerrainGeometry {
 
     /// The highest terrain point under a convex, counter-clockwise world
     /// footprint, with the index of its box.
-    pub fn max_height_under(&self, footprint: &[Point2], scratch: &mut Vec<usize>) -> Option<(f64, usize)> {
+    pub fn max_height_under(
+        &self,
+        footprint: &[Point2],
+        scratch: &mut Vec<usize>,
+    ) -> Option<(f64, usize)> {
         let (min, max) = bounds(footprint);
         self.candidates(min, max, scratch);
         let mut best: Option<(f64, usize)> = None;
@@ -400,8 +409,12 @@ impl TerrainGeometry {
 }
 
 fn cell_of(lo: [f64; 2], dims: [usize; 2], x: f64, y: f64) -> (usize, usize) {
-    let cx = ((x - lo[0]) / CELL).floor().clamp(0.0, (dims[0] - 1) as f64) as usize;
-    let cy = ((y - lo[1]) / CELL).floor().clamp(0.0, (dims[1] - 1) as f64) as usize;
+    let cx = ((x - lo[0]) / CELL)
+        .floor()
+        .clamp(0.0, (dims[0] - 1) as f64) as usize;
+    let cy = ((y - lo[1]) / CELL)
+        .floor()
+        .clamp(0.0, (dims[1] - 1) as f64) as usize;
     (cx, cy)
 }
 
