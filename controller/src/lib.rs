@@ -1,1 +1,4 @@
-//! controller (placeholder until its issue lands).
+//! controller: the momentum-based whole-body QP (paper §II), with the walking state machine
+//! and process I/O to come.
+
+pub mod wbc;

@@ -1,0 +1,96 @@
+//! Loading the shared reference data (../shared/reference, or $FOOTHOLD_REFERENCE).
+
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+use controller::wbc::WbcQp;
+use nalgebra::{DMatrix, DVector};
+use serde_json::Value;
+
+pub fn reference_dir() -> PathBuf {
+    std::env::var_os("FOOTHOLD_REFERENCE")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../../shared/reference"
+            ))
+        })
+}
+
+pub fn load_json(name: &str) -> Value {
+    let path = reference_dir().join(name);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!(
+            "reference file {} missing ({e}); set FOOTHOLD_REFERENCE to the shared/reference directory",
+            path.display()
+        )
+    });
+    serde_json::from_str(&text).expect("reference JSON parses")
+}
+
+pub fn vec_of(v: &Value, key: &str) -> Vec<f64> {
+    v[key]
+        .as_array()
+        .unwrap_or_else(|| panic!("reference field {key} missing"))
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
+}
+
+pub fn dvec(v: &Value, key: &str) -> DVector<f64> {
+    DVector::from_vec(vec_of(v, key))
+}
+
+pub fn dmat_rowmajor(v: &Value, key: &str, rows: usize, cols: usize) -> DMatrix<f64> {
+    let data = vec_of(v, key);
+    assert_eq!(data.len(), rows * cols, "{key} size");
+    DMatrix::from_row_slice(rows, cols, &data)
+}
+
+/// The recorded whole-body QP tick in dense form.
+pub struct ReferenceQp {
+    pub h: DMatrix<f64>,
+    pub g: DVector<f64>,
+    pub aeq: DMatrix<f64>,
+    pub beq: DVector<f64>,
+    pub lb: DVector<f64>,
+    pub ub: DVector<f64>,
+    pub x_ref: DVector<f64>,
+    pub objective_ref: f64,
+    pub n_rho_at_zero: usize,
+    pub nv: usize,
+}
+
+impl ReferenceQp {
+    pub fn load() -> Self {
+        let v = load_json("wbc_qp_atlas_tick.json");
+        let n = v["n"].as_u64().expect("n") as usize;
+        let n_eq = v["n_eq"].as_u64().expect("n_eq") as usize;
+        Self {
+            h: dmat_rowmajor(&v, "H_rowmajor", n, n),
+            g: dvec(&v, "g"),
+            aeq: dmat_rowmajor(&v, "Aeq_rowmajor", n_eq, n),
+            beq: dvec(&v, "beq"),
+            lb: dvec(&v, "lb"),
+            ub: dvec(&v, "ub"),
+            x_ref: dvec(&v, "x_ref_clarabel_tol1e-10"),
+            objective_ref: v["objective_ref"].as_f64().expect("objective_ref"),
+            n_rho_at_zero: v["n_rho_at_zero"].as_u64().expect("n_rho_at_zero") as usize,
+            nv: 36,
+        }
+    }
+
+    pub fn structured(&self) -> WbcQp {
+        WbcQp::from_dense(
+            &self.h, &self.g, &self.aeq, &self.beq, &self.lb, &self.ub, self.nv,
+        )
+        .expect("reference QP has the structured form")
+    }
+
+    /// ½xᵀHx + gᵀx with the dense reference matrices (independent of our structure).
+    pub fn objective(&self, x: &DVector<f64>) -> f64 {
+        0.5 * x.dot(&(&self.h * x)) + self.g.dot(x)
+    }
+}
