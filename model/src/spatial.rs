@@ -57,9 +57,9 @@ impl Se3 {
         Self::new(*uq.to_rotation_matrix().matrix(), t)
     }
 
-    /// The rotation as a unit quaternion.
+    /// The rotation as a unit quaternion (direct conversion; `rot` must be a rotation).
     pub fn quaternion(&self) -> UnitQuaternion<f64> {
-        UnitQuaternion::from_matrix(&self.rot)
+        UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(self.rot))
     }
 
     /// `self * other` (`aMb * bMc = aMc`).
@@ -455,10 +455,28 @@ pub fn exp6(nu: &Motion) -> Se3 {
     Se3::new(rot, v_mat * nu.lin)
 }
 
+/// SO(3) logarithm `ω` with `exp([ω]×) = r`, accurate for small angles too (an
+/// `acos` of the trace loses half the digits near identity; `atan2` does not).
+pub fn log3(r: &Matrix3<f64>) -> Vector3<f64> {
+    let vee = Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]) * 0.5;
+    let s = vee.norm();
+    let c = (r.trace() - 1.0) * 0.5;
+    let theta = s.atan2(c);
+    if s > 1e-6 {
+        return vee * (theta / s);
+    }
+    if c > 0.0 {
+        // Near identity: theta/sin(theta) = 1 + theta^2/6.
+        return vee * (1.0 + theta * theta / 6.0);
+    }
+    // Near pi: use the symmetric part.
+    let rot = nalgebra::Rotation3::from_matrix_unchecked(*r);
+    rot.scaled_axis()
+}
+
 /// SE(3) logarithm: the twist `ν` with `exp6(ν) = m`.
 pub fn log6(m: &Se3) -> Motion {
-    let r = nalgebra::Rotation3::from_matrix_unchecked(m.rot);
-    let w = r.scaled_axis();
+    let w = log3(&m.rot);
     let theta = w.norm();
     let sw = skew(&w);
     let v_inv = if theta < 1e-6 {
