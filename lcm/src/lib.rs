@@ -31,7 +31,10 @@ pub use lcm_codec::Message;
 pub use receive_thread::{ReceiveThread, STOP_CHECK_PERIOD};
 pub use subscription::{Delivery, Received, RecvInfo, SubscriptionStats};
 pub use transport::{Lcm, Publisher, Subscription, MAX_DRAIN};
-pub use url::{parse_udpm, resolve_url, UdpmTarget, DEFAULT_URL, URL_ENV};
+pub use url::{
+    parse_udpm, resolve_url, with_default_recv_buf, UdpmTarget, DEFAULT_RECV_BUF_SIZE, DEFAULT_URL,
+    URL_ENV,
+};
 
 /// liblcm's version this crate was built against, e.g. (1, 3, 1).
 pub const LIBLCM_VERSION: (u32, u32, u32) = (

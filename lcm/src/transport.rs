@@ -34,7 +34,9 @@ use crate::subscription::{
     channel_sink, raw_sink, trampoline, typed_sink, Counters, Delivery, Received, RecvInfo, Sink,
     SubState, SubscriptionStats,
 };
-use crate::url::{diagnose_create_failure, parse_udpm, parse_url, resolve_url};
+use crate::url::{
+    diagnose_create_failure, parse_udpm, parse_url, resolve_url, with_default_recv_buf,
+};
 
 /// Owner of the `lcm_t*`, shared by the `Lcm` and its publishers.
 struct RawLcm {
@@ -189,12 +191,15 @@ unsafe impl Send for Lcm {}
 
 impl Lcm {
     /// Opens LCM at `url`, or `$LCM_DEFAULT_URL`, or [`crate::DEFAULT_URL`].
+    /// A `udpm://` URL without `recv_buf_size` gets
+    /// [`crate::DEFAULT_RECV_BUF_SIZE`] (capped at `net.core.rmem_max`), so
+    /// fragmented messages survive the burst of datagrams.
     ///
     /// For `udpm://` the receive side (socket, group membership, liblcm's
     /// self-test) is set up now, so a broken multicast set-up fails here with
     /// the cause and the fix rather than at the first `handle`.
     pub fn new(url: Option<&str>) -> Result<Self> {
-        let url = resolve_url(url);
+        let url = with_default_recv_buf(&resolve_url(url));
         parse_url(&url)?;
         let udpm = parse_udpm(&url)?.is_some();
         let c_url = CString::new(url.as_str()).map_err(|_| Error::InvalidUrl {
@@ -237,7 +242,7 @@ impl Lcm {
         })
     }
 
-    /// The URL in use, after defaults were applied.
+    /// The URL in use, after defaults were applied (including `recv_buf_size`).
     pub fn url(&self) -> &str {
         &self.url
     }

@@ -23,6 +23,29 @@ pub fn resolve_url(url: Option<&str>) -> String {
     }
 }
 
+/// Receive buffer requested for `udpm://` URLs that name none: fragmented
+/// messages arrive as a burst of 64 kB datagrams, and the kernel default
+/// (~208 kB) overflows with a few hundred kB in flight. Capped at
+/// `net.core.rmem_max` so the kernel grants it in full (liblcm warns
+/// otherwise); raise that sysctl for larger messages.
+pub const DEFAULT_RECV_BUF_SIZE: u32 = 8 << 20;
+
+/// `url` with `recv_buf_size` added for `udpm://` when it has none.
+pub fn with_default_recv_buf(url: &str) -> String {
+    let Ok(parsed) = parse_url(url) else {
+        return url.to_owned();
+    };
+    if parsed.provider != "udpm" || parsed.options.iter().any(|(k, _)| k == "recv_buf_size") {
+        return url.to_owned();
+    }
+    let rmem_max = std::fs::read_to_string("/proc/sys/net/core/rmem_max")
+        .ok()
+        .and_then(|s| s.trim().parse::<u32>().ok());
+    let size = rmem_max.map_or(DEFAULT_RECV_BUF_SIZE, |m| m.min(DEFAULT_RECV_BUF_SIZE));
+    let sep = if url.contains('?') { '&' } else { '?' };
+    format!("{url}{sep}recv_buf_size={size}")
+}
+
 /// The parts of a URL `provider://network?k=v&...`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ParsedUrl {
@@ -218,9 +241,24 @@ fn route_interface(addr: Ipv4Addr) -> Option<String> {
 const IFF_UP: u32 = 0x1;
 const IFF_MULTICAST: u32 = 0x1000;
 
+/// Interface flags via `SIOCGIFFLAGS` (sysfs would show the flags of the
+/// network namespace that mounted it, not ours).
 fn interface_flags(iface: &str) -> Option<u32> {
-    let flags = std::fs::read_to_string(format!("/sys/class/net/{iface}/flags")).ok()?;
-    u32::from_str_radix(flags.trim().trim_start_matches("0x"), 16).ok()
+    let sock = UdpSocket::bind((Ipv4Addr::UNSPECIFIED, 0)).ok()?;
+    // SAFETY: ifreq is plain data; zeroed is a valid value.
+    let mut req: libc::ifreq = unsafe { std::mem::zeroed() };
+    let name = iface.as_bytes();
+    if name.len() >= req.ifr_name.len() {
+        return None;
+    }
+    for (d, s) in req.ifr_name.iter_mut().zip(name) {
+        *d = *s as libc::c_char;
+    }
+    use std::os::fd::AsRawFd;
+    // SAFETY: a valid socket and a NUL-terminated ifreq for SIOCGIFFLAGS.
+    let rc = unsafe { libc::ioctl(sock.as_raw_fd(), libc::SIOCGIFFLAGS, &mut req) };
+    // SAFETY: SIOCGIFFLAGS filled the flags member of the union.
+    (rc == 0).then(|| unsafe { req.ifr_ifru.ifru_flags } as u16 as u32)
 }
 
 fn interface_has_multicast(iface: &str) -> Option<bool> {
@@ -230,6 +268,20 @@ fn interface_has_multicast(iface: &str) -> Option<bool> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn recv_buf_is_added_only_where_missing() {
+        let u = with_default_recv_buf("udpm://239.255.76.67:7667?ttl=0");
+        assert!(
+            u.starts_with("udpm://239.255.76.67:7667?ttl=0&recv_buf_size="),
+            "{u}"
+        );
+        assert!(parse_udpm(&u).is_ok());
+        assert!(with_default_recv_buf("udpm://").starts_with("udpm://?recv_buf_size="));
+        let given = "udpm://239.255.76.67:7667?recv_buf_size=4096";
+        assert_eq!(with_default_recv_buf(given), given);
+        assert_eq!(with_default_recv_buf("memq://"), "memq://");
+    }
 
     #[test]
     fn explicit_url_wins() {

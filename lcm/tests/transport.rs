@@ -229,10 +229,14 @@ fn fragmented_messages_arrive_intact() {
     let blob: Vec<u8> = (0..200_000u32).map(|i| (i ^ (i >> 8)) as u8).collect();
 
     lcm.publish("TERRAIN_MAP", &map).unwrap();
+    assert!(wait_until(WAIT, || {
+        lcm.handle_timeout(POLL).unwrap();
+        !got.lock().unwrap().is_empty()
+    }));
     lcm.publish_raw("BLOB", &blob).unwrap();
     assert!(wait_until(WAIT, || {
         lcm.handle_timeout(POLL).unwrap();
-        !got.lock().unwrap().is_empty() && !raw_got.lock().unwrap().is_empty()
+        !raw_got.lock().unwrap().is_empty()
     }));
     assert_eq!(got.lock().unwrap()[0], map);
     assert_eq!(raw_got.lock().unwrap()[0], blob);
@@ -337,7 +341,7 @@ fn receive_thread_and_publisher_across_threads() {
     sender.join().unwrap();
     assert!(rt.is_running());
     let lcm = rt.stop().unwrap();
-    assert_eq!(lcm.url(), url(17205));
+    assert!(lcm.url().starts_with(&url(17205)), "{}", lcm.url());
     assert_eq!(got, (0..20).map(robot_state).collect::<Vec<_>>());
 }
 
@@ -406,5 +410,9 @@ fn no_route_child() {
         "{msg}"
     );
     assert!(msg.contains("ip route add 239.255.0.0/16 dev lo"), "{msg}");
+    assert!(
+        msg.contains("ip link set lo up"),
+        "a fresh netns has lo down: {msg}"
+    );
     println!("CHILD-CHECKED");
 }
