@@ -458,7 +458,11 @@ pub fn exp6(nu: &Motion) -> Se3 {
 /// SO(3) logarithm `ω` with `exp([ω]×) = r`, accurate for small angles too (an
 /// `acos` of the trace loses half the digits near identity; `atan2` does not).
 pub fn log3(r: &Matrix3<f64>) -> Vector3<f64> {
-    let vee = Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]) * 0.5;
+    let vee = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    ) * 0.5;
     let s = vee.norm();
     let c = (r.trace() - 1.0) * 0.5;
     let theta = s.atan2(c);

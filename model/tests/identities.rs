@@ -10,7 +10,10 @@ use model::{atlas, Data, Force, Model, ReferenceFrame};
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64) / ((1u64 << 53) as f64)
     }
     fn range(&mut self, lo: f64, hi: f64) -> f64 {
@@ -28,7 +31,12 @@ fn random_state(model: &Model, rng: &mut Lcg) -> (DVector<f64>, DVector<f64>, DV
     for k in 0..3 {
         q[k] = rng.range(-1.0, 1.0);
     }
-    let axis = Vector3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)).normalize();
+    let axis = Vector3::new(
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+        rng.range(-1.0, 1.0),
+    )
+    .normalize();
     let uq = model::nalgebra::UnitQuaternion::from_axis_angle(
         &model::nalgebra::Unit::new_normalize(axis),
         rng.range(-3.0, 3.0),
@@ -73,10 +81,16 @@ fn mass_matrix_is_symmetric_positive_definite_and_equals_rnea_columns() {
         let m = model::crba(&model, &mut data, &q).unwrap().clone();
         assert_eq!(m, m.transpose(), "M symmetric");
         let eig = m.clone().symmetric_eigen().eigenvalues;
-        assert!(eig.min() > 0.0, "M positive definite, min eigenvalue {}", eig.min());
+        assert!(
+            eig.min() > 0.0,
+            "M positive definite, min eigenvalue {}",
+            eig.min()
+        );
         assert!(m.clone().cholesky().is_some());
         // Column k of M is RNEA(q, 0, e_k) − g(q).
-        let g = model::gravity_torque(&model, &mut data, &q).unwrap().clone();
+        let g = model::gravity_torque(&model, &mut data, &q)
+            .unwrap()
+            .clone();
         let zero = DVector::zeros(model.nv);
         let mut by_rnea = DMatrix::zeros(model.nv, model.nv);
         for k in 0..model.nv {
@@ -103,18 +117,39 @@ fn rnea_inverts_aba_with_and_without_external_wrenches() {
         let fext: Vec<Force> = (0..model.bodies.len())
             .map(|_| {
                 Force::new(
-                    Vector3::new(rng.range(-20.0, 20.0), rng.range(-20.0, 20.0), rng.range(-20.0, 20.0)),
-                    Vector3::new(rng.range(-2.0, 2.0), rng.range(-2.0, 2.0), rng.range(-2.0, 2.0)),
+                    Vector3::new(
+                        rng.range(-20.0, 20.0),
+                        rng.range(-20.0, 20.0),
+                        rng.range(-20.0, 20.0),
+                    ),
+                    Vector3::new(
+                        rng.range(-2.0, 2.0),
+                        rng.range(-2.0, 2.0),
+                        rng.range(-2.0, 2.0),
+                    ),
                 )
             })
             .collect();
-        let fe = if trial % 2 == 0 { None } else { Some(fext.as_slice()) };
-        let ddq = model::aba(&model, &mut data, &q, &v, &tau, fe).unwrap().clone();
+        let fe = if trial % 2 == 0 {
+            None
+        } else {
+            Some(fext.as_slice())
+        };
+        let ddq = model::aba(&model, &mut data, &q, &v, &tau, fe)
+            .unwrap()
+            .clone();
         let back = model::rnea(&model, &mut data, &q, &v, &ddq, fe).unwrap();
-        assert_close("RNEA(ABA(tau)) = tau", back.as_slice(), tau.as_slice(), 1e-9);
+        assert_close(
+            "RNEA(ABA(tau)) = tau",
+            back.as_slice(),
+            tau.as_slice(),
+            1e-9,
+        );
         // And the other way round, with M: M ddq + h - sum J^T f = tau.
         let m = model::crba(&model, &mut data, &q).unwrap().clone();
-        let h = model::nonlinear_effects(&model, &mut data, &q, &v).unwrap().clone();
+        let h = model::nonlinear_effects(&model, &mut data, &q, &v)
+            .unwrap()
+            .clone();
         if fe.is_none() {
             let lhs = &m * &ddq + &h;
             assert_close("M ddq + h = tau", lhs.as_slice(), tau.as_slice(), 1e-9);
@@ -132,7 +167,14 @@ fn frame_jacobians_match_finite_differences_of_forward_kinematics() {
     let model = atlas_model();
     let mut data = Data::new(&model);
     let mut rng = Lcg(3);
-    let frames = ["l_foot", "r_sole", "head", "l_hand", "pelvis", "r_sole_toe_left"];
+    let frames = [
+        "l_foot",
+        "r_sole",
+        "head",
+        "l_hand",
+        "pelvis",
+        "r_sole_toe_left",
+    ];
     let h = 1e-6;
     for _ in 0..3 {
         let (q, _, _) = random_state(&model, &mut rng);
@@ -142,7 +184,14 @@ fn frame_jacobians_match_finite_differences_of_forward_kinematics() {
             let fid = model.frame_id(name).unwrap();
             let mut j_lwa = Matrix6xX::zeros(model.nv);
             let mut j_loc = Matrix6xX::zeros(model.nv);
-            model::frame_jacobian(&model, &data_j, fid, ReferenceFrame::LocalWorldAligned, &mut j_lwa).unwrap();
+            model::frame_jacobian(
+                &model,
+                &data_j,
+                fid,
+                ReferenceFrame::LocalWorldAligned,
+                &mut j_lwa,
+            )
+            .unwrap();
             model::frame_jacobian(&model, &data_j, fid, ReferenceFrame::Local, &mut j_loc).unwrap();
             let m0 = model::frame_placement(&model, &mut data_j.clone(), fid).unwrap();
             let mut fd_lwa = Matrix6xX::zeros(model.nv);
@@ -160,15 +209,42 @@ fn frame_jacobians_match_finite_differences_of_forward_kinematics() {
                 let ang = rot_rate(&mp.rot, &mm.rot, h);
                 fd_lwa.fixed_view_mut::<3, 1>(0, k).copy_from(&lin);
                 fd_lwa.fixed_view_mut::<3, 1>(3, k).copy_from(&ang);
-                fd_loc.fixed_view_mut::<3, 1>(0, k).copy_from(&(m0.rot.transpose() * lin));
-                fd_loc.fixed_view_mut::<3, 1>(3, k).copy_from(&(m0.rot.transpose() * ang));
+                fd_loc
+                    .fixed_view_mut::<3, 1>(0, k)
+                    .copy_from(&(m0.rot.transpose() * lin));
+                fd_loc
+                    .fixed_view_mut::<3, 1>(3, k)
+                    .copy_from(&(m0.rot.transpose() * ang));
             }
-            assert_close(&format!("{name} LWA Jacobian vs FD"), j_lwa.as_slice(), fd_lwa.as_slice(), 1e-7);
-            assert_close(&format!("{name} local Jacobian vs FD"), j_loc.as_slice(), fd_loc.as_slice(), 1e-7);
+            assert_close(
+                &format!("{name} LWA Jacobian vs FD"),
+                j_lwa.as_slice(),
+                fd_lwa.as_slice(),
+                1e-7,
+            );
+            assert_close(
+                &format!("{name} local Jacobian vs FD"),
+                j_loc.as_slice(),
+                fd_loc.as_slice(),
+                1e-7,
+            );
             // The support-only Jacobian is the same matrix.
             let mut j2 = Matrix6xX::zeros(model.nv);
-            model::compute_frame_jacobian(&model, &mut data, &q, fid, ReferenceFrame::Local, &mut j2).unwrap();
-            assert_close(&format!("{name} compute_frame_jacobian"), j2.as_slice(), j_loc.as_slice(), 1e-14);
+            model::compute_frame_jacobian(
+                &model,
+                &mut data,
+                &q,
+                fid,
+                ReferenceFrame::Local,
+                &mut j2,
+            )
+            .unwrap();
+            assert_close(
+                &format!("{name} compute_frame_jacobian"),
+                j2.as_slice(),
+                j_loc.as_slice(),
+                1e-14,
+            );
         }
     }
 }
@@ -197,18 +273,37 @@ fn jdot_v_com_jacobian_and_centroidal_bias_match_finite_differences() {
                 model::frame_jacobian(&model, &dp, fid, rf, &mut jp).unwrap();
                 model::frame_jacobian(&model, &dm, fid, rf, &mut jm).unwrap();
                 let fd = (jp * &v - jm * &v) / (2.0 * h);
-                let ours = model::frame_jdot_v(&model, &d0, fid, rf).unwrap().to_vector();
-                assert_close(&format!("{name} {rf:?} Jdot v vs FD"), ours.as_slice(), fd.as_slice(), 1e-6);
+                let ours = model::frame_jdot_v(&model, &d0, fid, rf)
+                    .unwrap()
+                    .to_vector();
+                assert_close(
+                    &format!("{name} {rf:?} Jdot v vs FD"),
+                    ours.as_slice(),
+                    fd.as_slice(),
+                    1e-6,
+                );
                 // And J v is the frame velocity.
                 let mut j = Matrix6xX::zeros(model.nv);
                 model::frame_jacobian(&model, &d0, fid, rf, &mut j).unwrap();
-                let vel = model::frame_velocity(&model, &d0, fid, rf).unwrap().to_vector();
-                assert_close(&format!("{name} {rf:?} J v = frame velocity"), (j * &v).as_slice(), vel.as_slice(), 1e-12);
+                let vel = model::frame_velocity(&model, &d0, fid, rf)
+                    .unwrap()
+                    .to_vector();
+                assert_close(
+                    &format!("{name} {rf:?} J v = frame velocity"),
+                    (j * &v).as_slice(),
+                    vel.as_slice(),
+                    1e-12,
+                );
             }
         }
         // CoM Jacobian: c(q ⊕ v h) − c(q ⊕ −v h) ≈ 2 h J_com v.
         let fd_vcom = (dp.com - dm.com) / (2.0 * h);
-        assert_close("J_com v vs FD", (&d0.jcom * &v).as_slice(), fd_vcom.as_slice(), 1e-7);
+        assert_close(
+            "J_com v vs FD",
+            (&d0.jcom * &v).as_slice(),
+            fd_vcom.as_slice(),
+            1e-7,
+        );
         assert_close("vcom vs FD", d0.vcom.as_slice(), fd_vcom.as_slice(), 1e-7);
         // Ȧ_g v = d/dt (A_g(q(t)) v).
         let fd_dag = (&dp.ag * &v - &dm.ag * &v) / (2.0 * h);
@@ -242,7 +337,8 @@ fn centroidal_momentum_equals_sum_over_links() {
             let c_world = m.act_point(&b.inertia.lever);
             let cdot = m.rot * (vi.lin + vi.ang.cross(&b.inertia.lever));
             p += cdot * b.inertia.mass;
-            l += m.rot * b.inertia.inertia_com * m.rot.transpose() * w_world + (c_world - com).cross(&(cdot * b.inertia.mass));
+            l += m.rot * b.inertia.inertia_com * m.rot.transpose() * w_world
+                + (c_world - com).cross(&(cdot * b.inertia.mass));
         }
         let summed = [p.x, p.y, p.z, l.x, l.y, l.z];
         assert_close("A_g v vs link sum", hg.as_slice(), &summed, 1e-12);
