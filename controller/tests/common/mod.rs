@@ -94,3 +94,53 @@ impl ReferenceQp {
         0.5 * x.dot(&(&self.h * x)) + self.g.dot(x)
     }
 }
+
+/// One Pinocchio sample of the Atlas model (pinocchio_atlas_vectors.json).
+pub struct AtlasSample {
+    pub q: DVector<f64>,
+    pub v: DVector<f64>,
+    pub mass_matrix: DMatrix<f64>,
+    pub nonlinear_effects: DVector<f64>,
+    pub centroidal_map: DMatrix<f64>,
+    pub centroidal_bias: DVector<f64>,
+    pub com: nalgebra::Vector3<f64>,
+    pub total_mass: f64,
+    /// (position, rotation, 6×nv LOCAL_WORLD_ALIGNED Jacobian) of l_foot, r_foot.
+    pub feet: [(nalgebra::Vector3<f64>, nalgebra::Matrix3<f64>, DMatrix<f64>); 2],
+}
+
+/// The samples that carry the full mass matrix and centroidal map (the first two).
+pub fn atlas_samples() -> Vec<AtlasSample> {
+    let d = load_json("pinocchio_atlas_vectors.json");
+    let total_mass = d["total_mass"].as_f64().expect("total_mass");
+    let nv = d["conventions"]["nv"].as_u64().expect("nv") as usize;
+    d["vectors"]
+        .as_array()
+        .expect("vectors")
+        .iter()
+        .filter(|s| s.get("mass_matrix_rowmajor_nvxnv").is_some())
+        .map(|s| {
+            let foot = |name: &str| {
+                let f = &s["feet"][name];
+                let t = vec_of(f, "translation");
+                (
+                    nalgebra::Vector3::new(t[0], t[1], t[2]),
+                    nalgebra::Matrix3::from_row_slice(&vec_of(f, "rotation_rowmajor")),
+                    dmat_rowmajor(f, "jacobian_local_world_aligned_rowmajor_6xnv", 6, nv),
+                )
+            };
+            let com = vec_of(s, "com");
+            AtlasSample {
+                q: dvec(s, "q"),
+                v: dvec(s, "v"),
+                mass_matrix: dmat_rowmajor(s, "mass_matrix_rowmajor_nvxnv", nv, nv),
+                nonlinear_effects: dvec(s, "nonlinear_effects"),
+                centroidal_map: dmat_rowmajor(s, "centroidal_map_Ag_rowmajor_6xnv", 6, nv),
+                centroidal_bias: dvec(s, "dAg_times_v"),
+                com: nalgebra::Vector3::new(com[0], com[1], com[2]),
+                total_mass,
+                feet: [foot("l_foot"), foot("r_foot")],
+            }
+        })
+        .collect::<Vec<_>>()
+}
