@@ -51,7 +51,51 @@ fn main() {
         Err(e) => format!("compile_error!({:?});\n", e.to_string()),
     };
     write(&out.join("edge.rs"), &edge);
+
+    if std::env::var_os("CARGO_FEATURE_C_BENCH").is_some() {
+        build_c_bench(&manifest, &out);
+    }
 }
+
+/// `lcm-gen -c` on the bot_core files, compiled with a small shim, so the
+/// codec benchmark can compare against the official C code in the same run.
+#[cfg(feature = "c-bench")]
+fn build_c_bench(manifest: &Path, out: &Path) {
+    let cdir = out.join("lcmgen_c");
+    let _ = std::fs::create_dir_all(&cdir);
+    let files: Vec<PathBuf> = lcmgen::Schema::lcm_files_in(&manifest.join("lcm"))
+        .unwrap_or_default()
+        .into_iter()
+        .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("bot_core_")))
+        .collect();
+    let status = std::process::Command::new("lcm-gen")
+        .args(["-c", "--c-no-pubsub", "--c-cpath"])
+        .arg(&cdir)
+        .arg("--c-hpath")
+        .arg(&cdir)
+        .args(&files)
+        .status();
+    match status {
+        Ok(s) if s.success() => {}
+        other => {
+            eprintln!("lcmtypes c-bench: lcm-gen -c failed ({other:?}): apt-get install liblcm-bin liblcm-dev");
+            std::process::exit(1);
+        }
+    }
+    let mut build = cc::Build::new();
+    build.include(&cdir).include("/usr/include").opt_level(3).warnings(false);
+    for e in std::fs::read_dir(&cdir).into_iter().flatten().flatten() {
+        if e.path().extension().is_some_and(|x| x == "c") {
+            build.file(e.path());
+        }
+    }
+    build.file(manifest.join("c/bench_shim.c"));
+    println!("cargo:rerun-if-changed={}", manifest.join("c/bench_shim.c").display());
+    build.compile("lcmgen_c_bench");
+}
+
+#[cfg(not(feature = "c-bench"))]
+fn build_c_bench(_: &Path, _: &Path) {}
 
 fn write(path: &Path, text: &str) {
     // Only touch the file when it changes, to keep dependants from rebuilding.
