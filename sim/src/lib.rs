@@ -6,7 +6,11 @@ pub mod atlas;
 pub mod contact_polygon;
 pub mod contact_truth;
 pub(crate) mod ffi;
+pub mod io;
+pub mod joint_command;
 pub mod robot_model;
+pub mod sensors;
+pub mod step;
 pub mod world;
 
 pub use robot_model::{JointInfo, ModelError, RobotModel};
