@@ -127,6 +127,10 @@ pub struct SpyArgs {
     /// Start the official Java lcm-spy with the project's type jar instead.
     #[arg(long)]
     pub java: bool,
+    /// With --java: build the jar and print the java command instead of
+    /// starting it.
+    #[arg(long, requires = "java")]
+    pub print_command: bool,
 }
 
 #[derive(Debug, Subcommand)]

@@ -3,7 +3,11 @@
 //! plot logs. The binary is a thin layer over these modules; each keeps its
 //! state apart from its drawing so tests drive it without a terminal.
 
+pub mod bus;
 pub mod cli;
+pub mod log;
 pub mod run;
 pub mod session;
+pub mod spy;
+pub mod types;
 pub mod util;

@@ -5,8 +5,11 @@ use foothold::cli::{Cli, Command};
 
 fn main() -> Result<()> {
     let cli = Cli::parse();
+    let url = cli.lcm_url.as_str();
     match cli.command {
-        Command::Run(args) => foothold::run::run(&cli.lcm_url, args),
+        Command::Run(args) => foothold::run::run(url, args),
+        Command::Spy(args) => foothold::spy::run(url, args),
+        Command::Log(cmd) => foothold::log::run(url, cmd),
         other => anyhow::bail!("{other:?}: not available yet in this build"),
     }
 }
