@@ -13,7 +13,8 @@ use crate::transport::Publisher;
 #[derive(Debug, Clone)]
 pub struct PlaybackSettings {
     /// Time scale: 1.0 is real time, 2.0 twice as fast; `<= 0` or infinite
-    /// publishes as fast as possible.
+    /// publishes as fast as possible (a burst: receivers with liblcm's
+    /// default queue of 30 per subscription will drop the newest).
     pub speed: f64,
     /// Only channels matching this regex (anchored like liblcm's) are sent.
     pub channels: Option<regex::Regex>,
