@@ -66,7 +66,11 @@ fn build_c_bench(manifest: &Path, out: &Path) {
     let files: Vec<PathBuf> = lcmgen::Schema::lcm_files_in(&manifest.join("lcm"))
         .unwrap_or_default()
         .into_iter()
-        .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("bot_core_")))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("bot_core_"))
+        })
         .collect();
     let status = std::process::Command::new("lcm-gen")
         .args(["-c", "--c-no-pubsub", "--c-cpath"])
@@ -83,14 +87,21 @@ fn build_c_bench(manifest: &Path, out: &Path) {
         }
     }
     let mut build = cc::Build::new();
-    build.include(&cdir).include("/usr/include").opt_level(3).warnings(false);
+    build
+        .include(&cdir)
+        .include("/usr/include")
+        .opt_level(3)
+        .warnings(false);
     for e in std::fs::read_dir(&cdir).into_iter().flatten().flatten() {
         if e.path().extension().is_some_and(|x| x == "c") {
             build.file(e.path());
         }
     }
     build.file(manifest.join("c/bench_shim.c"));
-    println!("cargo:rerun-if-changed={}", manifest.join("c/bench_shim.c").display());
+    println!(
+        "cargo:rerun-if-changed={}",
+        manifest.join("c/bench_shim.c").display()
+    );
     build.compile("lcmgen_c_bench");
 }
 

@@ -62,6 +62,37 @@ impl<'a> Encoder<'a> {
     pub fn put_bytes(&mut self, v: &[u8]) {
         self.buf.extend_from_slice(v);
     }
+    /// A whole array of one primitive, reserved once.
+    #[inline]
+    pub fn put_i16_slice(&mut self, v: &[i16]) {
+        self.buf.reserve(v.len() * 2);
+        v.iter()
+            .for_each(|x| self.buf.extend_from_slice(&x.to_be_bytes()));
+    }
+    #[inline]
+    pub fn put_i32_slice(&mut self, v: &[i32]) {
+        self.buf.reserve(v.len() * 4);
+        v.iter()
+            .for_each(|x| self.buf.extend_from_slice(&x.to_be_bytes()));
+    }
+    #[inline]
+    pub fn put_i64_slice(&mut self, v: &[i64]) {
+        self.buf.reserve(v.len() * 8);
+        v.iter()
+            .for_each(|x| self.buf.extend_from_slice(&x.to_be_bytes()));
+    }
+    #[inline]
+    pub fn put_f32_slice(&mut self, v: &[f32]) {
+        self.buf.reserve(v.len() * 4);
+        v.iter()
+            .for_each(|x| self.buf.extend_from_slice(&x.to_bits().to_be_bytes()));
+    }
+    #[inline]
+    pub fn put_f64_slice(&mut self, v: &[f64]) {
+        self.buf.reserve(v.len() * 8);
+        v.iter()
+            .for_each(|x| self.buf.extend_from_slice(&x.to_bits().to_be_bytes()));
+    }
     /// An LCM string: int32 length counting the terminating NUL, bytes, NUL.
     pub fn put_string(&mut self, s: &str) -> Result<(), EncodeError> {
         let bytes = s.as_bytes();
@@ -105,7 +136,48 @@ macro_rules! get_be {
     };
 }
 
+/// Bulk readers for arrays of one numeric primitive: one bounds check for
+/// the whole array instead of one per element.
+macro_rules! get_array {
+    ($vec:ident, $into:ident, $t:ty, $n:expr, $conv:expr) => {
+        /// Read `count` elements (validate `count` with `check_count` first).
+        #[inline]
+        pub fn $vec(&mut self, count: usize) -> Result<Vec<$t>, DecodeError> {
+            let bytes = self.take(count.checked_mul($n).unwrap_or(usize::MAX))?;
+            Ok(bytes
+                .chunks_exact($n)
+                .map(|c| {
+                    let mut a = [0u8; $n];
+                    a.copy_from_slice(c);
+                    $conv(a)
+                })
+                .collect())
+        }
+        /// Fill a fixed-size array.
+        #[inline]
+        pub fn $into(&mut self, out: &mut [$t]) -> Result<(), DecodeError> {
+            let bytes = self.take(out.len() * $n)?;
+            for (o, c) in out.iter_mut().zip(bytes.chunks_exact($n)) {
+                let mut a = [0u8; $n];
+                a.copy_from_slice(c);
+                *o = $conv(a);
+            }
+            Ok(())
+        }
+    };
+}
+
 impl<'a> Decoder<'a> {
+    get_array!(get_i16_vec, get_i16_into, i16, 2, i16::from_be_bytes);
+    get_array!(get_i32_vec, get_i32_into, i32, 4, i32::from_be_bytes);
+    get_array!(get_i64_vec, get_i64_into, i64, 8, i64::from_be_bytes);
+    get_array!(get_f32_vec, get_f32_into, f32, 4, |a| f32::from_bits(
+        u32::from_be_bytes(a)
+    ));
+    get_array!(get_f64_vec, get_f64_into, f64, 8, |a| f64::from_bits(
+        u64::from_be_bytes(a)
+    ));
+
     pub fn new(buf: &'a [u8]) -> Self {
         Decoder { buf, pos: 0 }
     }
@@ -281,6 +353,23 @@ mod tests {
         assert_eq!(d.get_f64().unwrap(), 1.0);
         assert!(d.get_bool().unwrap());
         assert!(matches!(d.get_i8(), Err(DecodeError::Truncated { .. })));
+    }
+
+    #[test]
+    fn bulk_arrays_match_scalar_reads() {
+        let mut v = Vec::new();
+        let mut e = Encoder::new(&mut v);
+        e.put_f32_slice(&[1.5, -2.0]);
+        e.put_f64(3.0);
+        e.put_i16_slice(&[-1, 7]);
+        let mut d = Decoder::new(&v);
+        assert_eq!(d.get_f32_vec(2).unwrap(), [1.5, -2.0]);
+        let mut a = [0.0f64; 1];
+        d.get_f64_into(&mut a).unwrap();
+        assert_eq!(a, [3.0]);
+        assert_eq!(d.get_i16_vec(2).unwrap(), [-1, 7]);
+        assert!(d.get_i32_vec(1).is_err());
+        assert!(d.get_i32_vec(usize::MAX).is_err());
     }
 
     #[test]

@@ -113,6 +113,20 @@ fn prim_method(p: Primitive) -> &'static str {
     }
 }
 
+/// Numeric primitives with bulk array readers and writers in lcm-codec.
+fn bulk_prim(t: &TypeRef) -> Option<Primitive> {
+    match t {
+        TypeRef::Primitive(
+            p @ (Primitive::Int16
+            | Primitive::Int32
+            | Primitive::Int64
+            | Primitive::Float
+            | Primitive::Double),
+        ) => Some(*p),
+        _ => None,
+    }
+}
+
 struct Ctx<'a> {
     schema: &'a Schema,
     codec: &'a str,
@@ -202,6 +216,10 @@ impl Ctx<'_> {
                     let _ = writeln!(out, "{ind}enc.put_bytes(&({v})[..]);");
                     return;
                 }
+                if let (true, Some(p)) = (rest.is_empty(), bulk_prim(&m.ty)) {
+                    let _ = writeln!(out, "{ind}enc.put_{}_slice(&({v})[..]);", prim_method(p));
+                    return;
+                }
                 let var = format!("e{depth}");
                 let _ = writeln!(out, "{ind}for {var} in ({v}).iter() {{");
                 self.encode(out, s, m, &var, rest, depth + 1);
@@ -221,6 +239,14 @@ impl Ctx<'_> {
                     self.codec
                 ),
             },
+            Some((Dim::Const { .. }, rest)) if rest.is_empty() && bulk_prim(&m.ty).is_some() => {
+                let t = self.member_type(&m.ty, dims);
+                let p = bulk_prim(&m.ty).map(prim_method).unwrap_or_default();
+                format!(
+                    "{{ let mut a: {t} = {}; dec.get_{p}_into(&mut a[..])?; a }}",
+                    self.default_expr(dims)
+                )
+            }
             Some((Dim::Const { .. }, rest)) => {
                 let t = self.member_type(&m.ty, dims);
                 format!(
@@ -235,6 +261,13 @@ impl Ctx<'_> {
                     return format!(
                         "{{ let n = dec.check_count({} as i64, 1, dec.position())?; dec.take(n)?.to_vec() }}",
                         rust_ident(member)
+                    );
+                }
+                if let (true, Some(p)) = (rest.is_empty(), bulk_prim(&m.ty)) {
+                    return format!(
+                        "{{ let n = dec.check_count({} as i64, {min}, dec.position())?; dec.get_{}_vec(n)? }}",
+                        rust_ident(member),
+                        prim_method(p)
                     );
                 }
                 format!(

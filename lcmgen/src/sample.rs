@@ -53,7 +53,13 @@ pub fn random_value(schema: &Schema, s: &StructDef, rng: &mut Rng, set: &SampleS
     random_struct(schema, s, rng, set, 0)
 }
 
-fn random_struct(schema: &Schema, s: &StructDef, rng: &mut Rng, set: &SampleSettings, depth: usize) -> Value {
+fn random_struct(
+    schema: &Schema,
+    s: &StructDef,
+    rng: &mut Rng,
+    set: &SampleSettings,
+    depth: usize,
+) -> Value {
     // Length fields get small values so arrays stay small.
     let len_fields: Vec<&str> = s
         .members

@@ -124,14 +124,20 @@ fn percentile_report() {
         all[2].extend(sample(samples, batch, || f.rust_decode()));
         all[3].extend(sample(samples, batch, || f.c_decode()));
     }
-    let stats: Vec<(f64, f64)> = all.iter_mut().map(|v| (pct(v, 0.5), pct(v, 0.99))).collect();
+    let stats: Vec<(f64, f64)> = all
+        .iter_mut()
+        .map(|v| (pct(v, 0.5), pct(v, 0.99)))
+        .collect();
     println!(
         "\nrobot_state_t, {JOINTS} joints, {} bytes; {} samples x {batch} ops per row",
         f.bytes.len(),
         rounds * samples
     );
     println!("{:<14}{:>12}{:>12}", "op", "median ns", "p99 ns");
-    for (name, (m, p)) in ["encode rust", "encode C", "decode rust", "decode C"].iter().zip(&stats) {
+    for (name, (m, p)) in ["encode rust", "encode C", "decode rust", "decode C"]
+        .iter()
+        .zip(&stats)
+    {
         println!("{name:<14}{m:>12.1}{p:>12.1}");
     }
     println!(
