@@ -13,11 +13,12 @@ use crate::settings::EstimatorSettings;
 
 /// Input faults, the bits of `foothold.estimator_status_t.faults`.
 pub mod faults {
-    pub const MISSING_SENSOR: i32 = 0x01;
-    pub const NONFINITE: i32 = 0x02;
-    pub const TIME_BACKWARDS: i32 = 0x04;
-    pub const REINITIALISED: i32 = 0x08;
-    pub const GAP: i32 = 0x10;
+    use lcmtypes::foothold::estimator_status_t as S;
+    pub const MISSING_SENSOR: i32 = S::FAULT_MISSING_SENSOR;
+    pub const NONFINITE: i32 = S::FAULT_NONFINITE;
+    pub const TIME_BACKWARDS: i32 = S::FAULT_TIME_BACKWARDS;
+    pub const REINITIALISED: i32 = S::FAULT_REINITIALISED;
+    pub const GAP: i32 = S::FAULT_GAP;
 }
 
 /// One sensor message, borrowed (so decoding an LCM message costs no copy).

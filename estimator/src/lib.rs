@@ -12,6 +12,7 @@
 pub mod base_kalman;
 pub mod contact_detector;
 pub mod estimator;
+pub mod io;
 pub mod joint_velocity_filter;
 pub mod kinematics;
 pub mod leg_odometry;
