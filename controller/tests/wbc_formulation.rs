@@ -5,83 +5,20 @@
 
 mod common;
 
-use common::{atlas_samples, AtlasSample};
+use common::{atlas_limits, atlas_samples, input_from, wide_limits, G, NV, SOLE_Z};
 use controller::wbc::inverse_dynamics::ContactForce;
 use controller::wbc::{
-    inverse_dynamics, JointLimits, MomentumWeight, MotionTask, SolvePath, TaskKind, WbcError,
-    WbcInput, WbcSettings, WholeBodyQp,
+    inverse_dynamics, MomentumWeight, MotionTask, SolvePath, TaskKind, WbcError, WbcInput,
+    WbcSettings, WholeBodyQp,
 };
-use nalgebra::{DMatrix, DVector, Vector2, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Vector2, Vector3};
 
-const NV: usize = 36;
-const G: f64 = 9.81;
-/// Sole plane and outline in the ankle (foot) frame (DESIGN §3, atlas_model_summary.md).
-const SOLE_Z: f64 = -0.074119;
-const SOLE_CORNERS: [[f64; 2]; 4] = [
-    [-0.0905, 0.0669],
-    [-0.0905, -0.0669],
-    [0.1725, 0.04],
-    [0.1725, -0.04],
-];
 const PATHS: [SolvePath; 3] = [SolvePath::Dense, SolvePath::Reused, SolvePath::Reduced];
-
-fn wide_limits() -> JointLimits {
-    JointLimits {
-        q_min: DVector::from_element(NV - 6, -10.0),
-        q_max: DVector::from_element(NV - 6, 10.0),
-        qd_max: DVector::from_element(NV - 6, 100.0),
-    }
-}
-
-/// The URDF limits in Pinocchio joint order (atlas_model_summary.md).
-fn atlas_limits() -> JointLimits {
-    #[rustfmt::skip]
-    let lim: [(f64, f64, f64); 30] = [
-        (-0.663225, 0.663225, 12.0), (-0.219388, 0.538783, 9.0), (-0.523599, 0.523599, 12.0),
-        (-1.5708, 0.785398, 12.0), (-1.5708, 1.5708, 12.0), (0.0, 3.14159, 12.0), (0.0, 2.35619, 12.0),
-        (0.0, 3.14159, 12.0), (-1.1781, 1.1781, 12.0), (-0.001, 0.001, 1.0),
-        (-0.602139, 1.14319, 6.28),
-        (-0.785398, 1.5708, 12.0), (-1.5708, 1.5708, 12.0), (0.0, 3.14159, 12.0), (-2.35619, 0.0, 12.0),
-        (0.0, 3.14159, 12.0), (-1.1781, 1.1781, 12.0), (-0.001, 0.001, 1.0),
-        (-0.174358, 0.786794, 12.0), (-0.523599, 0.523599, 12.0), (-1.61234, 0.65764, 12.0),
-        (0.0, 2.35637, 12.0), (-1.0, 0.7, 12.0), (-0.8, 0.8, 12.0),
-        (-0.786794, 0.174358, 12.0), (-0.523599, 0.523599, 12.0), (-1.61234, 0.65764, 12.0),
-        (0.0, 2.35637, 12.0), (-1.0, 0.7, 12.0), (-0.8, 0.8, 12.0),
-    ];
-    JointLimits {
-        q_min: DVector::from_iterator(30, lim.iter().map(|l| l.0)),
-        q_max: DVector::from_iterator(30, lim.iter().map(|l| l.1)),
-        qd_max: DVector::from_iterator(30, lim.iter().map(|l| l.2)),
-    }
-}
 
 fn settings(path: SolvePath) -> WbcSettings {
     let mut s = WbcSettings::default();
     s.solver.path = path;
     s
-}
-
-/// A tick from a sample: both feet in full contact on their soles, momentum task only.
-fn input_from(sample: &AtlasSample, hdot_desired: Vector3<f64>) -> WbcInput {
-    let mut input = WbcInput::new(NV);
-    input.centroidal_matrix.copy_from(&sample.centroidal_map);
-    input.centroidal_bias = Vector6::from_column_slice(sample.centroidal_bias.as_slice());
-    input.com_world = sample.com;
-    input.momentum_rate_linear_desired = hdot_desired;
-    input.gravity_wrench = Vector6::new(0.0, 0.0, -sample.total_mass * G, 0.0, 0.0, 0.0);
-    for (f, (pos, rot, _)) in sample.feet.iter().enumerate() {
-        let foot = &mut input.feet[f];
-        foot.in_contact = true;
-        foot.sole_rotation_world = *rot;
-        foot.sole_position_world = pos + rot * Vector3::new(0.0, 0.0, SOLE_Z);
-        foot.num_points = 4;
-        for (p, c) in SOLE_CORNERS.iter().enumerate() {
-            foot.points_world[p] = pos + rot * Vector3::new(c[0], c[1], SOLE_Z);
-        }
-    }
-    input.q_joints.copy_from(&sample.q.rows(7, NV - 6));
-    input.qd_joints.copy_from(&sample.v.rows(6, NV - 6));
-    input
 }
 
 fn total_force(sol: &controller::wbc::WbcSolution) -> Vector3<f64> {

@@ -4,8 +4,8 @@
 
 use std::path::PathBuf;
 
-use controller::wbc::WbcQp;
-use nalgebra::{DMatrix, DVector};
+use controller::wbc::{JointLimits, WbcInput, WbcQp};
+use nalgebra::{DMatrix, DVector, Vector3, Vector6};
 use serde_json::Value;
 
 pub fn reference_dir() -> PathBuf {
@@ -103,10 +103,10 @@ pub struct AtlasSample {
     pub nonlinear_effects: DVector<f64>,
     pub centroidal_map: DMatrix<f64>,
     pub centroidal_bias: DVector<f64>,
-    pub com: nalgebra::Vector3<f64>,
+    pub com: Vector3<f64>,
     pub total_mass: f64,
     /// (position, rotation, 6×nv LOCAL_WORLD_ALIGNED Jacobian) of l_foot, r_foot.
-    pub feet: [(nalgebra::Vector3<f64>, nalgebra::Matrix3<f64>, DMatrix<f64>); 2],
+    pub feet: [(Vector3<f64>, nalgebra::Matrix3<f64>, DMatrix<f64>); 2],
 }
 
 /// The samples that carry the full mass matrix and centroidal map (the first two).
@@ -144,3 +144,69 @@ pub fn atlas_samples() -> Vec<AtlasSample> {
         })
         .collect::<Vec<_>>()
 }
+
+pub const NV: usize = 36;
+pub const G: f64 = 9.81;
+/// Sole plane and outline in the ankle (foot) frame (DESIGN §3, atlas_model_summary.md).
+pub const SOLE_Z: f64 = -0.074119;
+pub const SOLE_CORNERS: [[f64; 2]; 4] = [
+    [-0.0905, 0.0669],
+    [-0.0905, -0.0669],
+    [0.1725, 0.04],
+    [0.1725, -0.04],
+];
+
+pub fn wide_limits() -> JointLimits {
+    JointLimits {
+        q_min: DVector::from_element(NV - 6, -10.0),
+        q_max: DVector::from_element(NV - 6, 10.0),
+        qd_max: DVector::from_element(NV - 6, 100.0),
+    }
+}
+
+/// The URDF limits in Pinocchio joint order (atlas_model_summary.md).
+pub fn atlas_limits() -> JointLimits {
+    #[rustfmt::skip]
+    #[allow(clippy::approx_constant)] // the URDF's values, as written there
+    let lim: [(f64, f64, f64); 30] = [
+        (-0.663225, 0.663225, 12.0), (-0.219388, 0.538783, 9.0), (-0.523599, 0.523599, 12.0),
+        (-1.5708, 0.785398, 12.0), (-1.5708, 1.5708, 12.0), (0.0, 3.14159, 12.0), (0.0, 2.35619, 12.0),
+        (0.0, 3.14159, 12.0), (-1.1781, 1.1781, 12.0), (-0.001, 0.001, 1.0),
+        (-0.602139, 1.14319, 6.28),
+        (-0.785398, 1.5708, 12.0), (-1.5708, 1.5708, 12.0), (0.0, 3.14159, 12.0), (-2.35619, 0.0, 12.0),
+        (0.0, 3.14159, 12.0), (-1.1781, 1.1781, 12.0), (-0.001, 0.001, 1.0),
+        (-0.174358, 0.786794, 12.0), (-0.523599, 0.523599, 12.0), (-1.61234, 0.65764, 12.0),
+        (0.0, 2.35637, 12.0), (-1.0, 0.7, 12.0), (-0.8, 0.8, 12.0),
+        (-0.786794, 0.174358, 12.0), (-0.523599, 0.523599, 12.0), (-1.61234, 0.65764, 12.0),
+        (0.0, 2.35637, 12.0), (-1.0, 0.7, 12.0), (-0.8, 0.8, 12.0),
+    ];
+    JointLimits {
+        q_min: DVector::from_iterator(30, lim.iter().map(|l| l.0)),
+        q_max: DVector::from_iterator(30, lim.iter().map(|l| l.1)),
+        qd_max: DVector::from_iterator(30, lim.iter().map(|l| l.2)),
+    }
+}
+
+/// A tick from a sample: both feet in full contact on their soles, momentum task only.
+pub fn input_from(sample: &AtlasSample, hdot_desired: Vector3<f64>) -> WbcInput {
+    let mut input = WbcInput::new(NV);
+    input.centroidal_matrix.copy_from(&sample.centroidal_map);
+    input.centroidal_bias = Vector6::from_column_slice(sample.centroidal_bias.as_slice());
+    input.com_world = sample.com;
+    input.momentum_rate_linear_desired = hdot_desired;
+    input.gravity_wrench = Vector6::new(0.0, 0.0, -sample.total_mass * G, 0.0, 0.0, 0.0);
+    for (f, (pos, rot, _)) in sample.feet.iter().enumerate() {
+        let foot = &mut input.feet[f];
+        foot.in_contact = true;
+        foot.sole_rotation_world = *rot;
+        foot.sole_position_world = pos + rot * Vector3::new(0.0, 0.0, SOLE_Z);
+        foot.num_points = 4;
+        for (p, c) in SOLE_CORNERS.iter().enumerate() {
+            foot.points_world[p] = pos + rot * Vector3::new(c[0], c[1], SOLE_Z);
+        }
+    }
+    input.q_joints.copy_from(&sample.q.rows(7, NV - 6));
+    input.qd_joints.copy_from(&sample.v.rows(6, NV - 6));
+    input
+}
+
