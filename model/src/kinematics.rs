@@ -3,9 +3,9 @@
 
 use crate::data::Data;
 use crate::error::{check_len, ModelError};
-use crate::model::{Body, JointKind, Model};
+use crate::model::{AxisKind, Body, JointKind, Model};
 use crate::spatial::{Motion, Se3};
-use nalgebra::{DVector, Vector3};
+use nalgebra::{DVector, Matrix3, Vector3};
 
 /// `liMi`: the placement of `body` in its parent body for configuration `q`.
 #[inline]
@@ -20,11 +20,31 @@ pub(crate) fn joint_placement(body: &Body, q: &[f64]) -> Se3 {
             q[i + 6],
         ),
         JointKind::Root => body.placement,
-        JointKind::Revolute { .. } => {
-            let r = body.joint.transform(q[i]);
-            Se3::new(body.placement.rot * r.rot, body.placement.trans)
-        }
+        JointKind::Revolute { .. } => Se3::new(revolute_rotation(body, q[i]), body.placement.trans),
         JointKind::Prismatic { .. } => body.placement.mul(&body.joint.transform(q[i])),
+    }
+}
+
+/// `P R_axis(q)` for a revolute joint with placement rotation `P`, mixing two of
+/// `P`'s columns when the axis is a coordinate axis.
+#[inline(always)]
+fn revolute_rotation(body: &Body, q: f64) -> Matrix3<f64> {
+    let p = &body.placement.rot;
+    let mix = |sgn: f64, a: usize, b: usize| {
+        let (s, c) = (q * sgn).sin_cos();
+        let pa: Vector3<f64> = p.column(a).into();
+        let pb: Vector3<f64> = p.column(b).into();
+        let mut r = *p;
+        r.set_column(a, &(pa * c + pb * s));
+        r.set_column(b, &(pb * c - pa * s));
+        r
+    };
+    match body.axis_kind {
+        // R_x: columns 1, 2 rotate; R_y: columns 2, 0; R_z: columns 0, 1.
+        AxisKind::X(sgn) => mix(sgn, 1, 2),
+        AxisKind::Y(sgn) => mix(sgn, 2, 0),
+        AxisKind::Z(sgn) => mix(sgn, 0, 1),
+        AxisKind::General => p * body.joint.transform(q).rot,
     }
 }
 

@@ -80,6 +80,31 @@ impl JointKind {
     }
 }
 
+/// A revolute or prismatic axis recognised as a signed coordinate axis, so the joint
+/// transform mixes two columns instead of a full Rodrigues product.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AxisKind {
+    X(f64),
+    Y(f64),
+    Z(f64),
+    General,
+}
+
+impl AxisKind {
+    pub fn of(axis: &Vector3<f64>) -> AxisKind {
+        let exact = |a: f64, b: f64, c: f64| b == 0.0 && c == 0.0 && (a == 1.0 || a == -1.0);
+        if exact(axis.x, axis.y, axis.z) {
+            AxisKind::X(axis.x)
+        } else if exact(axis.y, axis.x, axis.z) {
+            AxisKind::Y(axis.y)
+        } else if exact(axis.z, axis.x, axis.y) {
+            AxisKind::Z(axis.z)
+        } else {
+            AxisKind::General
+        }
+    }
+}
+
 /// Joint limits and damping as written in the URDF (infinite when absent).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointLimits {
@@ -109,6 +134,8 @@ pub struct Body {
     pub inertia: Inertia,
     pub idx_q: usize,
     pub idx_v: usize,
+    /// The joint axis classified for the fast joint transform.
+    pub axis_kind: AxisKind,
 }
 
 /// A named frame rigidly attached to a body: every URDF link gets one.

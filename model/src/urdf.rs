@@ -271,6 +271,7 @@ fn build(robot: &urdf_rs::Robot, base: BaseKind) -> Result<Model, UrdfError> {
         inertia: root_inertia.unwrap_or_default(),
         idx_q: 0,
         idx_v: 0,
+        axis_kind: crate::model::AxisKind::General,
     });
     frames.push(Frame {
         name: root_link.name.clone(),
@@ -368,6 +369,7 @@ fn build(robot: &urdf_rs::Robot, base: BaseKind) -> Result<Model, UrdfError> {
             inertia,
             idx_q: nq,
             idx_v: nv,
+            axis_kind: crate::model::AxisKind::of(&axis),
         });
         nq += 1;
         nv += 1;
