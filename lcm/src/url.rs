@@ -257,8 +257,11 @@ fn interface_flags(iface: &str) -> Option<u32> {
     use std::os::fd::AsRawFd;
     // SAFETY: a valid socket and a NUL-terminated ifreq for SIOCGIFFLAGS.
     let rc = unsafe { libc::ioctl(sock.as_raw_fd(), libc::SIOCGIFFLAGS, &mut req) };
+    if rc != 0 {
+        return None;
+    }
     // SAFETY: SIOCGIFFLAGS filled the flags member of the union.
-    (rc == 0).then(|| unsafe { req.ifr_ifru.ifru_flags } as u16 as u32)
+    Some(unsafe { req.ifr_ifru.ifru_flags } as u16 as u32)
 }
 
 fn interface_has_multicast(iface: &str) -> Option<bool> {

@@ -416,3 +416,49 @@ fn no_route_child() {
     );
     println!("CHILD-CHECKED");
 }
+
+/// A flood of bad packets produces one log line per second per
+/// subscription, not one per packet; every packet is still counted.
+#[test]
+fn bad_packet_logging_is_rate_limited() {
+    use std::io::Write;
+
+    #[derive(Clone, Default)]
+    struct Capture(Arc<Mutex<Vec<u8>>>);
+    impl Write for Capture {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            self.0.lock().unwrap().extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let capture = Capture::default();
+    let writer = capture.clone();
+    let subscriber = tracing_subscriber::fmt()
+        .with_writer(move || writer.clone())
+        .with_ansi(false)
+        .finish();
+    let mut lcm = Lcm::new(Some("memq://")).unwrap();
+    let (sub, got) = collect::<robot_state_t>(&mut lcm, "EST_ROBOT_STATE");
+    for i in 0..100u8 {
+        lcm.publish_raw("EST_ROBOT_STATE", &[i; 12]).unwrap();
+    }
+    tracing::subscriber::with_default(subscriber, || {
+        assert_eq!(lcm.handle_pending().unwrap(), 100);
+    });
+    let log = String::from_utf8(capture.0.lock().unwrap().clone()).unwrap();
+    let lines: Vec<&str> = log
+        .lines()
+        .filter(|l| l.contains("does not decode"))
+        .collect();
+    assert_eq!(lines.len(), 1, "{log}");
+    assert!(
+        lines[0].contains("WARN") && lines[0].contains("bot_core.robot_state_t"),
+        "{}",
+        lines[0]
+    );
+    assert_eq!(sub.stats().wrong_fingerprint, 100);
+    assert!(got.lock().unwrap().is_empty());
+}
