@@ -1,4 +1,13 @@
-//! controller: the momentum-based whole-body QP (paper §II), with the walking state machine
-//! and process I/O to come.
+//! controller: the momentum-based whole-body QP controller of paper §II-IV.
+//!
+//! - `wbc`: the QP (decision variables v̇ and ρ), its clarabel solve paths and inverse dynamics;
+//! - `balance`: the ICP plan through the footholds and the CMP feedback law;
+//! - `walking`: footsteps, plan checks, swing trajectories and the walking state machine;
+//! - `foothold`: exploration, rotation detection, crops, CoP hull and line fit;
+//! - `polygon`: fixed-capacity convex polygons for all of the above.
 
+pub mod balance;
+pub mod foothold;
+pub mod polygon;
+pub mod walking;
 pub mod wbc;
