@@ -38,6 +38,9 @@ pub enum DecodeError {
     /// LCM strings are bytes; Rust strings must be UTF-8.
     #[error("string at offset {offset} is not valid UTF-8")]
     StringNotUtf8 { offset: usize },
+    /// Nested structs deeper than `max` (only self-referential types get there).
+    #[error("structs nested deeper than {max} levels at offset {offset}")]
+    TooDeep { offset: usize, max: usize },
     /// Bytes remain after the last field.
     #[error("{extra} trailing bytes after the message")]
     TrailingBytes { extra: usize },

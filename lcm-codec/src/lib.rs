@@ -8,7 +8,7 @@ mod error;
 mod wire;
 
 pub use error::{DecodeError, EncodeError};
-pub use wire::{Decoder, Encoder};
+pub use wire::{Decoder, Encoder, MAX_NESTING};
 
 /// A generated LCM type. `encode` writes the 8-byte fingerprint followed by
 /// the fields; `decode` checks the fingerprint first.

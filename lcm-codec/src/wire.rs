@@ -122,7 +122,12 @@ impl<'a> Encoder<'a> {
 pub struct Decoder<'a> {
     buf: &'a [u8],
     pos: usize,
+    depth: usize,
 }
+
+/// Nested structs deeper than this are rejected, so a self-referential type
+/// fed hostile bytes cannot exhaust the stack.
+pub const MAX_NESTING: usize = 64;
 
 macro_rules! get_be {
     ($name:ident, $t:ty, $n:expr) => {
@@ -179,7 +184,28 @@ impl<'a> Decoder<'a> {
     ));
 
     pub fn new(buf: &'a [u8]) -> Self {
-        Decoder { buf, pos: 0 }
+        Decoder {
+            buf,
+            pos: 0,
+            depth: 0,
+        }
+    }
+    /// Enter a nested struct (generated code calls this around each one).
+    #[inline]
+    pub fn enter(&mut self) -> Result<(), DecodeError> {
+        self.depth += 1;
+        if self.depth > MAX_NESTING {
+            return Err(DecodeError::TooDeep {
+                offset: self.pos,
+                max: MAX_NESTING,
+            });
+        }
+        Ok(())
+    }
+    /// Leave a nested struct.
+    #[inline]
+    pub fn leave(&mut self) {
+        self.depth = self.depth.saturating_sub(1);
     }
     /// Current read offset.
     pub fn position(&self) -> usize {

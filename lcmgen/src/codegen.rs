@@ -229,12 +229,12 @@ impl Ctx<'_> {
     }
 
     /// Expression decoding a value with dims `dims`.
-    fn decode(&self, m: &Member, dims: &[Dim], depth: usize) -> String {
+    fn decode(&self, m: &Member, dims: &[Dim]) -> String {
         match dims.split_first() {
             None => match &m.ty {
                 TypeRef::Primitive(p) => format!("dec.get_{}()?", prim_method(*p)),
                 TypeRef::Struct(n) => format!(
-                    "<{} as {}::Message>::decode_body(dec)?",
+                    "{{ dec.enter()?; let x = <{} as {}::Message>::decode_body(dec)?; dec.leave(); x }}",
                     self.struct_path(n),
                     self.codec
                 ),
@@ -252,7 +252,7 @@ impl Ctx<'_> {
                 format!(
                     "{{ let mut a: {t} = {}; for x in a.iter_mut() {{ *x = {}; }} a }}",
                     self.default_expr(dims),
-                    self.decode(m, rest, depth + 1)
+                    self.decode(m, rest)
                 )
             }
             Some((Dim::Var { member }, rest)) => {
@@ -273,7 +273,7 @@ impl Ctx<'_> {
                 format!(
                     "{{ let n = dec.check_count({} as i64, {min}, dec.position())?; let mut v = ::std::vec::Vec::with_capacity(n); for _ in 0..n {{ v.push({}); }} v }}",
                     rust_ident(member),
-                    self.decode(m, rest, depth + 1)
+                    self.decode(m, rest)
                 )
             }
         }
@@ -449,7 +449,7 @@ fn gen_struct(ctx: &Ctx, s: &StructDef, i: usize, out: &mut String) {
             out,
             "        let {} = {};",
             rust_ident(&m.name),
-            ctx.decode(m, &m.dims, 0)
+            ctx.decode(m, &m.dims)
         );
     }
     let fields: Vec<String> = s.members.iter().map(|m| rust_ident(&m.name)).collect();

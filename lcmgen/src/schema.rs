@@ -35,6 +35,13 @@ pub enum SchemaError {
         other_file: String,
         other_line: usize,
     },
+    #[error("{file}:{line}: {ty} contains itself through '{path}' without a variable-length array, so it would be infinitely large")]
+    InfiniteType {
+        file: String,
+        line: usize,
+        ty: String,
+        path: String,
+    },
     #[error("no .lcm files found in {0}")]
     NoFiles(PathBuf),
 }
@@ -79,6 +86,51 @@ pub fn base_hash(s: &StructDef) -> u64 {
         }
     }
     v as u64
+}
+
+/// A struct may contain itself only through a variable-length array (which
+/// can be empty); containment by value or fixed arrays must be acyclic.
+fn check_finite(
+    structs: &[StructDef],
+    by_name: &HashMap<String, usize>,
+) -> Result<(), SchemaError> {
+    fn visit(
+        i: usize,
+        structs: &[StructDef],
+        by_name: &HashMap<String, usize>,
+        stack: &mut Vec<(usize, String)>,
+        done: &mut [bool],
+    ) -> Result<(), SchemaError> {
+        if done[i] {
+            return Ok(());
+        }
+        if let Some(k) = stack.iter().position(|(j, _)| *j == i) {
+            let s = &structs[i];
+            let path: Vec<String> = stack[k..].iter().map(|(_, m)| m.clone()).collect();
+            return Err(SchemaError::InfiniteType {
+                file: s.file.clone(),
+                line: s.line,
+                ty: s.name.full(),
+                path: path.join("."),
+            });
+        }
+        for m in &structs[i].members {
+            if let (TypeRef::Struct(t), true) =
+                (&m.ty, m.dims.iter().all(|d| matches!(d, Dim::Const { .. })))
+            {
+                stack.push((i, m.name.clone()));
+                visit(by_name[&t.full()], structs, by_name, stack, done)?;
+                stack.pop();
+            }
+        }
+        done[i] = true;
+        Ok(())
+    }
+    let mut done = vec![false; structs.len()];
+    for i in 0..structs.len() {
+        visit(i, structs, by_name, &mut Vec::new(), &mut done)?;
+    }
+    Ok(())
 }
 
 impl Schema {
@@ -160,6 +212,7 @@ impl Schema {
                 }
             }
         }
+        check_finite(&structs, &by_name)?;
         let base_hashes: Vec<u64> = structs.iter().map(base_hash).collect();
         let mut schema = Schema {
             structs,
@@ -275,6 +328,20 @@ mod tests {
     fn empty_struct_hash_is_rotated_seed() {
         let s = Schema::from_sources(&[("e.lcm", "struct e_t { }")]).unwrap();
         assert_eq!(s.fingerprint(0), 0x12345678u64.rotate_left(1));
+    }
+
+    #[test]
+    fn self_containment_needs_a_variable_array() {
+        let e = Schema::from_sources(&[(
+            "r.lcm",
+            "struct a_t {\n b_t b;\n}\nstruct b_t {\n a_t a[2];\n}",
+        )])
+        .unwrap_err();
+        assert!(
+            e.to_string().contains("contains itself through 'b.a'"),
+            "{e}"
+        );
+        Schema::from_sources(&[("r.lcm", "struct a_t { int32_t n; a_t kids[n]; }")]).unwrap();
     }
 
     #[test]

@@ -19,7 +19,7 @@ use thiserror::Error;
 
 /// Nesting deeper than this is rejected (guards the stack against
 /// self-referential types fed hostile bytes).
-pub const MAX_DEPTH: usize = 64;
+pub const MAX_DEPTH: usize = lcm_codec::MAX_NESTING;
 
 #[derive(Debug, Error)]
 pub enum TypeDbError {

@@ -31,7 +31,9 @@ fn tool(cmd: &mut Command, hint: &str) -> String {
 
 #[test]
 fn spy_jar_builds_and_fingerprints_match() {
-    let files = Schema::lcm_files_in(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../lcmtypes/lcm")).expect("project .lcm files");
+    let files =
+        Schema::lcm_files_in(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../lcmtypes/lcm"))
+            .expect("project .lcm files");
     let schema = Schema::from_files(&files).expect("parse");
     let tmp = tempfile::tempdir().expect("temp dir");
     let jar = tmp.path().join("foothold_types.jar");
@@ -43,15 +45,33 @@ fn spy_jar_builds_and_fingerprints_match() {
     let src = tmp.path().join("FingerprintReader.java");
     std::fs::write(&src, READER).expect("write reader");
     let lcm_jar = lcmgen::java::lcm_jar_path();
-    assert!(lcm_jar.is_file(), "{} missing: apt-get install liblcm-java", lcm_jar.display());
-    let cp = format!("{}:{}:{}", jar.display(), lcm_jar.display(), tmp.path().display());
+    assert!(
+        lcm_jar.is_file(),
+        "{} missing: apt-get install liblcm-java",
+        lcm_jar.display()
+    );
+    let cp = format!(
+        "{}:{}:{}",
+        jar.display(),
+        lcm_jar.display(),
+        tmp.path().display()
+    );
     tool(
-        Command::new("javac").arg("-cp").arg(&cp).arg("-d").arg(tmp.path()).arg(&src),
+        Command::new("javac")
+            .arg("-cp")
+            .arg(&cp)
+            .arg("-d")
+            .arg(tmp.path())
+            .arg(&src),
         "apt-get install default-jdk-headless",
     );
     let names: Vec<String> = schema.structs().iter().map(|s| s.name.full()).collect();
     let out = tool(
-        Command::new("java").arg("-cp").arg(&cp).arg("FingerprintReader").args(&names),
+        Command::new("java")
+            .arg("-cp")
+            .arg(&cp)
+            .arg("FingerprintReader")
+            .args(&names),
         "apt-get install default-jdk-headless",
     );
     let mut seen = 0;

@@ -91,7 +91,10 @@ fn project_fingerprints_equal_lcm_gen() {
 #[test]
 fn edge_case_fingerprints_equal_lcm_gen() {
     let mut files = edge_lcm_files();
-    files.extend(Schema::lcm_files_in(&manifest().join("tests/data/fingerprint_only")).expect("hex-dim file"));
+    files.extend(
+        Schema::lcm_files_in(&manifest().join("tests/data/fingerprint_only"))
+            .expect("hex-dim file"),
+    );
     check_fingerprints(&files);
 }
 
@@ -122,9 +125,20 @@ fn check_python_roundtrip(files: &[PathBuf], seeds: u64) {
                 &["roundtrip", &name, hexfile.to_str().expect("utf-8 path")],
             );
             let got: serde_json::Value = serde_json::from_str(&out).expect("peer JSON");
-            assert_eq!(got["hex"].as_str(), Some(hex(&bytes).as_str()), "{name} seed {seed}: Python re-encoding differs");
-            assert_eq!(got["value"], value, "{name} seed {seed}: Python decoded a different value");
-            assert_eq!(db.decode_as(&name, &bytes).expect("decode"), value, "{name} seed {seed}");
+            assert_eq!(
+                got["hex"].as_str(),
+                Some(hex(&bytes).as_str()),
+                "{name} seed {seed}: Python re-encoding differs"
+            );
+            assert_eq!(
+                got["value"], value,
+                "{name} seed {seed}: Python decoded a different value"
+            );
+            assert_eq!(
+                db.decode_as(&name, &bytes).expect("decode"),
+                value,
+                "{name} seed {seed}"
+            );
         }
     }
 }

@@ -204,3 +204,38 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn hostile_nesting_is_an_error_not_a_stack_overflow() {
+    use edge_types::edge::tree_t;
+    let mut b = tree_t::FINGERPRINT.to_be_bytes().to_vec();
+    for _ in 0..100_000 {
+        b.extend_from_slice(&[0, 0, 0, 1, 0]); // label ""
+        b.extend_from_slice(&[0, 1]); // n = 1: one kid, one payload
+    }
+    let e = tree_t::decode(&b).unwrap_err();
+    assert!(matches!(e, lcm_codec::DecodeError::TooDeep { .. }), "{e}");
+    let db = &suites()[1].1;
+    let e = db.decode_as("edge.tree_t", &b).unwrap_err().to_string();
+    assert!(e.contains("deeper"), "{e}");
+    // A legitimately nested tree within the limit decodes.
+    let mut t = tree_t::default();
+    for _ in 0..10 {
+        t = tree_t {
+            label: "node".into(),
+            n: 1,
+            kids: vec![t],
+            payload: vec![Default::default()],
+        };
+    }
+    let bytes = t.encode().expect("encode");
+    assert_eq!(tree_t::decode(&bytes).expect("decode"), t);
+    assert_eq!(
+        db.encode(
+            "edge.tree_t",
+            &db.decode_as("edge.tree_t", &bytes).expect("db decode")
+        )
+        .expect("db encode"),
+        bytes
+    );
+}
