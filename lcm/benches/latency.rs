@@ -71,13 +71,14 @@ fn paced(dur: Duration, mut send: impl FnMut(i64)) -> u64 {
 }
 
 fn fixture() -> robot_state_t {
-    let mut m = robot_state_t::default();
-    m.num_joints = 30;
-    m.joint_name = (0..30).map(|j| format!("joint_{j:02}")).collect();
-    m.joint_position = vec![0.1; 30];
-    m.joint_velocity = vec![0.2; 30];
-    m.joint_effort = vec![0.3; 30];
-    m
+    robot_state_t {
+        num_joints: 30,
+        joint_name: (0..30).map(|j| format!("joint_{j:02}")).collect(),
+        joint_position: vec![0.1; 30],
+        joint_velocity: vec![0.2; 30],
+        joint_effort: vec![0.3; 30],
+        ..Default::default()
+    }
 }
 
 fn udp_baseline(dur: Duration) -> Run {

@@ -12,6 +12,25 @@
 //! - [`eventlog`]: read and write log files; [`playback`]: replay onto LCM.
 //!
 //! Threading rules are in the [`transport`] module docs.
+//!
+//! ```
+//! use std::time::Duration;
+//! use lcm::{Delivery, Lcm};
+//! use lcmtypes::foothold::process_status_t;
+//!
+//! // memq:// stays in-process; products use udpm:// (the default URL).
+//! let mut lcm = Lcm::new(Some("memq://"))?;
+//! let (sub, latest) =
+//!     lcm.subscribe_channel::<process_status_t>("PROCESS_STATUS", Delivery::KeepLatest)?;
+//! for ticks in 0..3 {
+//!     lcm.publish("PROCESS_STATUS", &process_status_t { ticks, ..Default::default() })?;
+//! }
+//! lcm.handle_pending()?;
+//! assert_eq!(latest.try_recv().unwrap().msg.ticks, 2); // the newest, not the first
+//! assert_eq!(sub.stats().replaced, 2);
+//! assert!(!lcm.handle_timeout(Duration::from_millis(1))?);
+//! # Ok::<(), lcm::Error>(())
+//! ```
 
 mod channel;
 mod error;

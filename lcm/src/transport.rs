@@ -280,7 +280,9 @@ impl Lcm {
     }
 
     /// Like [`Lcm::subscribe`] for every channel matching the regex
-    /// `pattern` (GLib syntax, implicitly `^...$`).
+    /// `pattern` (GLib syntax, implicitly `^...$`). A broad pattern such as
+    /// `.*` also matches liblcm's `LCM_SELF_TEST` packets, which then count
+    /// as decode errors.
     pub fn subscribe_regex<T, F>(&mut self, pattern: &str, handler: F) -> Result<Subscription>
     where
         T: Message + 'static,
