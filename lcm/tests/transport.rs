@@ -462,3 +462,61 @@ fn bad_packet_logging_is_rate_limited() {
     assert_eq!(sub.stats().wrong_fingerprint, 100);
     assert!(got.lock().unwrap().is_empty());
 }
+
+/// The documented thread rules, checked by the compiler.
+#[test]
+fn thread_traits() {
+    fn send<T: Send>() {}
+    fn sync<T: Sync>() {}
+    send::<Lcm>();
+    send::<lcm::Publisher>();
+    sync::<lcm::Publisher>();
+    send::<ReceiveThread>();
+    send::<lcm::Subscription>();
+    sync::<lcm::Subscription>();
+}
+
+/// `Lcm::new(None)` follows `$LCM_DEFAULT_URL` (checked in a child process,
+/// since the environment is process-wide).
+#[test]
+fn none_url_follows_lcm_default_url() {
+    let exe = std::env::current_exe().unwrap();
+    let out = std::process::Command::new(exe)
+        .args(["--exact", "default_url_child", "--ignored", "--nocapture"])
+        .env("LCM_DEFAULT_URL", url(17207))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "child failed:\n{stdout}");
+    assert!(
+        stdout.contains("CHILD-CHECKED"),
+        "child did not run:\n{stdout}"
+    );
+}
+
+#[test]
+#[ignore = "run by none_url_follows_lcm_default_url with LCM_DEFAULT_URL set"]
+fn default_url_child() {
+    let Ok(want) = std::env::var("LCM_DEFAULT_URL") else {
+        return;
+    };
+    let mut rx = Lcm::new(None).unwrap();
+    assert!(rx.url().starts_with(&want), "{} vs {want}", rx.url());
+    let (_sub, got) = collect::<process_status_t>(&mut rx, "PROCESS_STATUS");
+    // An explicit URL on the same port reaches it: the env URL was really used.
+    let tx = Lcm::new(Some(&want)).unwrap();
+    tx.publish(
+        "PROCESS_STATUS",
+        &process_status_t {
+            ticks: 42,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(wait_until(WAIT, || {
+        rx.handle_timeout(POLL).unwrap();
+        !got.lock().unwrap().is_empty()
+    }));
+    assert_eq!(got.lock().unwrap()[0].ticks, 42);
+    println!("CHILD-CHECKED");
+}
