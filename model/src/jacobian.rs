@@ -115,22 +115,41 @@ pub fn compute_frame_jacobian(
     let qs = q.as_slice();
     let f = &model.frames[frame];
     let chain = &model.support_bodies[f.body];
+    out.fill(0.0);
+    let cols = out.as_mut_slice();
+    // Pass 1: placements and world-origin columns, written straight into `out`.
+    let mut o_m_p = Se3::identity();
     for &i in chain {
         let body = &model.bodies[i];
         let li = joint_placement(body, qs);
-        data.li_m_i[i] = li;
-        data.o_m_i[i] = match body.parent {
-            Some(p) => data.o_m_i[p].mul(&li),
-            None => li,
+        let o_m_i = if body.parent.is_some() {
+            o_m_p.mul(&li)
+        } else {
+            li
         };
-    }
-    let o_m_f = data.o_m_i[f.body].mul(&f.placement);
-    out.fill(0.0);
-    for &i in chain {
-        let body = &model.bodies[i];
-        world_columns(body, &data.o_m_i[i], |k, m| {
-            write_column(out, k, &m, &o_m_f.trans, rf, &o_m_f.rot)
+        data.li_m_i[i] = li;
+        data.o_m_i[i] = o_m_i;
+        world_columns(body, &o_m_i, |k, m| {
+            let c = &mut cols[6 * k..6 * k + 6];
+            c[..3].copy_from_slice(m.lin.as_slice());
+            c[3..].copy_from_slice(m.ang.as_slice());
         });
+        o_m_p = o_m_i;
+    }
+    // Pass 2: move the columns to the frame origin (and into frame axes for Local).
+    let o_m_f = o_m_p.mul(&f.placement);
+    let p = o_m_f.trans;
+    let r = o_m_f.rot;
+    for &k in model.support(f.body) {
+        let c = &mut cols[6 * k..6 * k + 6];
+        let ang = Vector3::new(c[3], c[4], c[5]);
+        let lin = Vector3::new(c[0], c[1], c[2]) + ang.cross(&p);
+        let (lin, ang) = match rf {
+            ReferenceFrame::LocalWorldAligned => (lin, ang),
+            ReferenceFrame::Local => (r.tr_mul(&lin), r.tr_mul(&ang)),
+        };
+        c[..3].copy_from_slice(lin.as_slice());
+        c[3..].copy_from_slice(ang.as_slice());
     }
     Ok(())
 }

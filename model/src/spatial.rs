@@ -4,7 +4,7 @@
 //!
 //! Everything is `Copy` and stack-only, so the algorithms allocate nothing.
 
-use nalgebra::{Matrix3, Matrix6, Quaternion, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
 
 /// Skew-symmetric matrix of `v`, so that `skew(v) * w == v.cross(&w)`.
 #[inline]
@@ -45,16 +45,27 @@ impl Se3 {
         Self::new(*r.matrix(), Vector3::from(xyz))
     }
 
-    /// From a translation and a quaternion given as `(qx, qy, qz, qw)`; the quaternion is normalised.
-    pub fn from_translation_quaternion(
-        t: Vector3<f64>,
-        qx: f64,
-        qy: f64,
-        qz: f64,
-        qw: f64,
-    ) -> Self {
-        let uq = UnitQuaternion::from_quaternion(Quaternion::new(qw, qx, qy, qz));
-        Self::new(*uq.to_rotation_matrix().matrix(), t)
+    /// From a translation and a quaternion given as `(qx, qy, qz, qw)`. The quaternion
+    /// need not be unit: the rotation uses `2 / |q|²`, which normalises without a sqrt.
+    #[inline]
+    pub fn from_translation_quaternion(t: Vector3<f64>, x: f64, y: f64, z: f64, w: f64) -> Self {
+        let s = 2.0 / (x * x + y * y + z * z + w * w);
+        let (xs, ys, zs) = (x * s, y * s, z * s);
+        let (wx, wy, wz) = (w * xs, w * ys, w * zs);
+        let (xx, xy, xz) = (x * xs, x * ys, x * zs);
+        let (yy, yz, zz) = (y * ys, y * zs, z * zs);
+        let rot = Matrix3::new(
+            1.0 - (yy + zz),
+            xy - wz,
+            xz + wy,
+            xy + wz,
+            1.0 - (xx + zz),
+            yz - wx,
+            xz - wy,
+            yz + wx,
+            1.0 - (xx + yy),
+        );
+        Self::new(rot, t)
     }
 
     /// The rotation as a unit quaternion (direct conversion; `rot` must be a rotation).
@@ -531,6 +542,21 @@ mod tests {
         assert!((direct.to_vector() - origin.to_vector()).norm() < 1e-12);
         let via_matrix = y.matrix() * v.to_vector();
         assert!((via_matrix - y.mul_motion(&v).to_vector()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn quaternion_conversion_matches_nalgebra() {
+        let uq = UnitQuaternion::from_euler_angles(0.3, -1.2, 2.5);
+        let m = Se3::from_translation_quaternion(
+            Vector3::zeros(),
+            uq.i * 3.0,
+            uq.j * 3.0,
+            uq.k * 3.0,
+            uq.w * 3.0,
+        );
+        assert!((m.rot - uq.to_rotation_matrix().matrix()).norm() < 1e-14);
+        let back = m.quaternion();
+        assert!(back.angle_to(&uq) < 1e-12);
     }
 
     #[test]
