@@ -200,8 +200,13 @@ impl Lcm {
     /// the cause and the fix rather than at the first `handle`.
     pub fn new(url: Option<&str>) -> Result<Self> {
         let url = with_default_recv_buf(&resolve_url(url));
-        parse_url(&url)?;
+        let parsed = parse_url(&url)?;
         let udpm = parse_udpm(&url)?.is_some();
+        // A file:// log in write mode has no receive side.
+        let mode_write = parsed
+            .options
+            .iter()
+            .any(|(k, v)| k == "mode" && v.starts_with('w'));
         let c_url = CString::new(url.as_str()).map_err(|_| Error::InvalidUrl {
             url: url.clone(),
             reason: "contains a NUL byte".into(),
@@ -213,11 +218,6 @@ impl Lcm {
             ptr,
             publish_lock: Mutex::new(()),
         });
-        let mode_write = parse_url(&url)?
-            .options
-            .iter()
-            .any(|(k, v)| k == "mode" && v.starts_with('w'));
-        // A file:// log in write mode has no receive side.
         let fileno = if mode_write {
             -1
         } else {

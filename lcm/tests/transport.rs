@@ -520,3 +520,26 @@ fn default_url_child() {
     assert_eq!(got.lock().unwrap()[0].ticks, 42);
     println!("CHILD-CHECKED");
 }
+
+/// A `file://...?mode=w` Lcm writes what it publishes as a log (liblcm's
+/// file provider); our reader reads it back.
+#[test]
+fn file_provider_write_mode_makes_a_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("w.lcmlog");
+    let mut lcm = Lcm::new(Some(&format!("file://{}?mode=w", path.display()))).unwrap();
+    for k in 0..3 {
+        lcm.publish("EST_ROBOT_STATE", &robot_state(k)).unwrap();
+    }
+    assert!(matches!(
+        lcm.handle_timeout(POLL),
+        Err(Error::Handle { .. })
+    ));
+    drop(lcm);
+    let events = lcm::eventlog::read_log(&path, lcm::eventlog::Recovery::Strict).unwrap();
+    let states: Vec<robot_state_t> = events
+        .iter()
+        .map(|e| robot_state_t::decode(&e.data).unwrap())
+        .collect();
+    assert_eq!(states, (0..3).map(robot_state).collect::<Vec<_>>());
+}
