@@ -9,48 +9,10 @@
 
 mod common;
 
+use common::{vec_of, Checker};
 use model::nalgebra::{DMatrix, DVector, Matrix6xX};
 use model::{BaseKind, Data, Model, ReferenceFrame};
 use serde_json::Value;
-
-const TOL: f64 = 1e-8;
-
-fn vec_of(v: &Value, key: &str) -> Vec<f64> {
-    v[key]
-        .as_array()
-        .unwrap_or_else(|| panic!("reference vectors: missing array '{key}'"))
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
-}
-
-struct Checker {
-    worst: Vec<(String, f64)>,
-    failures: Vec<String>,
-}
-
-impl Checker {
-    fn check(&mut self, what: String, ours: &[f64], pin: &[f64]) {
-        assert_eq!(ours.len(), pin.len(), "{what}: length");
-        let scale = pin.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
-        let (mut err, mut at) = (0.0f64, 0);
-        for (i, (a, b)) in ours.iter().zip(pin).enumerate() {
-            let e = (a - b).abs();
-            if e > err || e.is_nan() {
-                err = e;
-                at = i;
-            }
-        }
-        let rel = err / scale;
-        if rel.is_nan() || rel > TOL {
-            self.failures.push(format!(
-                "{what}: relative error {rel:.3e} at [{at}] (ours {}, pinocchio {})",
-                ours[at], pin[at]
-            ));
-        }
-        self.worst.push((what, rel));
-    }
-}
 
 fn load_vectors() -> Value {
     let path = common::vectors_path();
@@ -86,10 +48,7 @@ fn run_oracle(model: &Model, label: &str) {
         refs["conventions"]["nv"].as_u64().unwrap() as usize
     );
     let total = refs["total_mass"].as_f64().unwrap();
-    let mut ck = Checker {
-        worst: vec![],
-        failures: vec![],
-    };
+    let mut ck = Checker::default();
     ck.check(
         format!("{label} total mass"),
         &[model.total_mass()],
