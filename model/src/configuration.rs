@@ -73,3 +73,46 @@ pub fn integrate(
     integrate_into(model, q, v, dt, &mut out)?;
     Ok(out)
 }
+
+/// The floating base's twist in world axes, `(linear, angular)`, from the local twist
+/// `v[0..6]` and orientation `q[3..7]`: what `bot_core.robot_state_t.twist` carries
+/// (DESIGN section 3). The linear part is the pelvis origin's velocity.
+pub fn base_twist_world(
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+) -> Result<(Vector3<f64>, Vector3<f64>), ModelError> {
+    if q.len() < 7 || v.len() < 6 {
+        return Err(ModelError::Dimension {
+            what: "floating-base q/v",
+            expected: 7,
+            got: q.len().min(v.len() + 1),
+        });
+    }
+    let m = Se3::from_translation_quaternion(Vector3::zeros(), q[3], q[4], q[5], q[6]);
+    Ok((
+        m.rot * Vector3::new(v[0], v[1], v[2]),
+        m.rot * Vector3::new(v[3], v[4], v[5]),
+    ))
+}
+
+/// Inverse of [`base_twist_world`]: write the local base twist into `v[0..6]`.
+pub fn set_base_twist_from_world(
+    q: &DVector<f64>,
+    linear_world: &Vector3<f64>,
+    angular_world: &Vector3<f64>,
+    v: &mut DVector<f64>,
+) -> Result<(), ModelError> {
+    if q.len() < 7 || v.len() < 6 {
+        return Err(ModelError::Dimension {
+            what: "floating-base q/v",
+            expected: 7,
+            got: q.len().min(v.len() + 1),
+        });
+    }
+    let m = Se3::from_translation_quaternion(Vector3::zeros(), q[3], q[4], q[5], q[6]);
+    let lin = m.rot.tr_mul(linear_world);
+    let ang = m.rot.tr_mul(angular_world);
+    v.fixed_rows_mut::<3>(0).copy_from(&lin);
+    v.fixed_rows_mut::<3>(3).copy_from(&ang);
+    Ok(())
+}

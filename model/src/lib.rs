@@ -33,7 +33,9 @@ pub use aba::aba;
 pub use all_terms::compute_all_terms;
 pub use center_of_mass::{center_of_mass, center_of_mass_velocity, com_jacobian};
 pub use centroidal::{centroidal_map, centroidal_map_and_bias};
-pub use configuration::{integrate, integrate_into, neutral};
+pub use configuration::{
+    base_twist_world, integrate, integrate_into, neutral, set_base_twist_from_world,
+};
 pub use crba::crba;
 pub use data::Data;
 pub use error::ModelError;

@@ -344,3 +344,21 @@ fn centroidal_momentum_equals_sum_over_links() {
         assert_close("A_g v vs link sum", hg.as_slice(), &summed, 1e-12);
     }
 }
+
+#[test]
+fn base_twist_world_conversion_matches_pelvis_frame_velocity() {
+    let model = atlas_model();
+    let mut data = Data::new(&model);
+    let mut rng = Lcg(6);
+    let (q, v, _) = random_state(&model, &mut rng);
+    model::forward_kinematics_velocity(&model, &mut data, &q, &v).unwrap();
+    let pelvis = model.frame_id("pelvis").unwrap();
+    let lwa =
+        model::frame_velocity(&model, &data, pelvis, ReferenceFrame::LocalWorldAligned).unwrap();
+    let (lin, ang) = model::base_twist_world(&q, &v).unwrap();
+    assert!((lin - lwa.lin).norm() < 1e-12 && (ang - lwa.ang).norm() < 1e-12);
+    let mut v2 = v.clone();
+    v2.fixed_rows_mut::<6>(0).fill(0.0);
+    model::set_base_twist_from_world(&q, &lin, &ang, &mut v2).unwrap();
+    assert!((v2 - &v).norm() < 1e-12);
+}
