@@ -14,6 +14,15 @@ fn db() -> &'static lcmgen::TypeDb {
     DB.get_or_init(|| lcmgen::TypeDb::from_dir(std::path::Path::new(lcmtypes::LCM_DIR)).expect("project .lcm files"))
 }
 
+fn has_null(v: &serde_json::Value) -> bool {
+    match v {
+        serde_json::Value::Null => true,
+        serde_json::Value::Array(a) => a.iter().any(has_null),
+        serde_json::Value::Object(o) => o.values().any(has_null),
+        _ => false,
+    }
+}
+
 fuzz_target!(|data: &[u8]| {
     let Some((&pick, body)) = data.split_first() else { return };
     let types = lcmtypes::ALL_TYPES;
@@ -24,8 +33,15 @@ fuzz_target!(|data: &[u8]| {
     let runtime = db().decode_as(ti.name, &msg);
     assert_eq!(generated.is_ok(), runtime.is_ok(), "{}: generated and TypeDb disagree", ti.name);
     if let (Ok(bytes), Ok(value)) = (generated, runtime) {
-        // Re-encoding from JSON gives what the generated code re-encodes.
-        assert_eq!(db().encode(ti.name, &value).ok(), Some(bytes));
+        let from_json = db().encode(ti.name, &value).expect("a decoded value re-encodes");
+        if has_null(&value) {
+            // NaN becomes JSON null and comes back as the canonical NaN, so
+            // only require that the result is valid.
+            assert!((ti.decode_reencode)(&from_json).is_ok());
+        } else {
+            // Re-encoding from JSON gives what the generated code re-encodes.
+            assert_eq!(from_json, bytes, "{}", ti.name);
+        }
     }
     // Raw bytes without a forced fingerprint, too.
     let _ = db().decode(data);

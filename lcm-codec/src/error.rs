@@ -35,6 +35,9 @@ pub enum DecodeError {
     /// An LCM string must end with a NUL byte that its length counts.
     #[error("string at offset {offset} is not NUL-terminated")]
     StringNotTerminated { offset: usize },
+    /// A NUL inside a string (C readers would cut it there; we refuse it).
+    #[error("string at offset {offset} contains a NUL byte before its end")]
+    NulInString { offset: usize },
     /// LCM strings are bytes; Rust strings must be UTF-8.
     #[error("string at offset {offset} is not valid UTF-8")]
     StringNotUtf8 { offset: usize },

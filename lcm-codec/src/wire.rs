@@ -279,6 +279,7 @@ impl<'a> Decoder<'a> {
         let start = self.pos;
         let b = self.take(len)?;
         match b.split_last() {
+            Some((0, text)) if text.contains(&0) => Err(DecodeError::NulInString { offset: start }),
             Some((0, text)) => match std::str::from_utf8(text) {
                 Ok(s) => Ok(s.to_owned()),
                 Err(_) => Err(DecodeError::StringNotUtf8 { offset: start }),
@@ -354,6 +355,11 @@ mod tests {
         assert!(matches!(
             Decoder::new(&[0x7f, 0, 0, 0, b'a', 0]).get_string(),
             Err(DecodeError::OversizedLength { .. })
+        ));
+        // interior NUL: would not re-encode, so it is refused
+        assert!(matches!(
+            Decoder::new(&[0, 0, 0, 3, b'a', 0, 0]).get_string(),
+            Err(DecodeError::NulInString { .. })
         ));
         // missing NUL
         assert!(matches!(

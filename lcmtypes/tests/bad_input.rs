@@ -168,7 +168,7 @@ fn message_over_64k_round_trips() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
 
     /// Random bodies behind every type's own fingerprint.
     #[test]
@@ -177,9 +177,17 @@ proptest! {
             let ti = types[pick as usize % types.len()];
             let mut b = ti.fingerprint.to_be_bytes().to_vec();
             b.extend_from_slice(&body);
-            let gen_ok = (ti.decode_reencode)(&b).is_ok();
-            let db_ok = db.decode(&b).is_ok();
-            prop_assert_eq!(gen_ok, db_ok, "{} disagree", ti.name);
+            let generated = (ti.decode_reencode)(&b);
+            let runtime = db.decode_as(ti.name, &b);
+            prop_assert_eq!(generated.is_ok(), runtime.is_ok(), "{} disagree", ti.name);
+            if let (Ok(bytes), Ok(value)) = (generated, runtime) {
+                // Both read the same message: the JSON re-encodes to the same
+                // bytes (NaN, which JSON holds as null, aside).
+                let from_json = db.encode(ti.name, &value).expect("decoded value re-encodes");
+                if !value.to_string().contains("null") {
+                    prop_assert_eq!(from_json, bytes);
+                }
+            }
         }
     }
 
