@@ -9,7 +9,8 @@
 //!   by a consumer thread (adds the crossbeam hop).
 //!
 //! Latency is measured from just before publish to the receiving callback
-//! (or consumer), on one monotonic clock. Ratios are against the baseline.
+//! (or consumer), on one monotonic clock. The paths run interleaved in 1 s
+//! rounds; ratios are against the baseline of the same run.
 //!
 //! `cargo bench -p lcm --bench latency` runs 10 s per path;
 //! `LCM_BENCH_SMOKE=1` runs 1 s per path; `LCM_BENCH_SECONDS=N` overrides.
@@ -208,14 +209,38 @@ fn main() {
     let _ = clock();
     let payload = fixture().encode().unwrap().len();
     println!(
-        "publish-to-receive latency, loopback, {RATE_HZ} Hz for {secs} s per path, robot_state_t 30 joints ({payload} B), liblcm {:?}",
+        "publish-to-receive latency, loopback, {RATE_HZ} Hz for {secs} s per path (1 s rounds, interleaved), robot_state_t 30 joints ({payload} B), liblcm {:?}",
         lcm::LIBLCM_VERSION
     );
-    let runs = [
-        udp_baseline(dur),
-        lcm_handler(dur, "udpm://239.255.76.67:17290?ttl=0"),
-        lcm_keep_latest(dur, "udpm://239.255.76.67:17291?ttl=0"),
-    ];
+    // Interleave the paths in 1 s rounds, so load from other processes on
+    // this shared machine hits all of them alike.
+    let round = Duration::from_secs(1);
+    let mut runs: Vec<Run> = Vec::new();
+    for _ in 0..secs {
+        let this_round = [
+            udp_baseline(round),
+            lcm_handler(round, "udpm://239.255.76.67:17290?ttl=0"),
+            lcm_keep_latest(round, "udpm://239.255.76.67:17291?ttl=0"),
+        ];
+        if runs.is_empty() {
+            runs.extend(this_round);
+        } else {
+            for (acc, r) in runs.iter_mut().zip(this_round) {
+                acc.sent += r.sent;
+                acc.received += r.received;
+                acc.replaced += r.replaced;
+                acc.latencies_ns.extend(r.latencies_ns);
+            }
+        }
+    }
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!(
+        "load average (1/5/15 min) after the run: {}",
+        load.split_whitespace()
+            .take(3)
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
     let (b50, b99) = (runs[0].percentile_us(0.5), runs[0].percentile_us(0.99));
     println!(
         "{:<16} {:>7} {:>8} {:>5} {:>8} {:>9} {:>9} {:>9} {:>8} {:>8}",
