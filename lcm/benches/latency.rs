@@ -205,7 +205,6 @@ fn main() {
         } else {
             10
         });
-    let dur = Duration::from_secs(secs);
     let _ = clock();
     let payload = fixture().encode().unwrap().len();
     println!(
