@@ -30,7 +30,7 @@ pub const EMBEDDED: [(&str, &str); 7] = [
     ),
     (
         "lines-map-error",
-        "`lines` with one left block 2 cm off in the published map",
+        "`lines` with the left edge line 2 cm off in the published map",
     ),
     (
         "random-lines",
@@ -57,8 +57,8 @@ pub fn embedded(name: &str) -> Result<Scenario, ScenarioError> {
             .footholds(FootholdPrior::Unknown)
             .description("Two rows of 45 deg cinder blocks; the plan expects full footholds, so the controller must detect the lines.")),
         "lines-map-error" => lines("lines-map-error").map(|b| b
-            .map_offset(&["left-2"], [0.0, 0.02, 0.0])
-            .description("Two rows of 45 deg cinder blocks; block left-2 is published 2 cm to the left of where it is.")),
+            .map_offset(&["left-0", "left-1", "left-2", "left-3", "left-4"], [0.0, 0.02, 0.0])
+            .description("Two rows of 45 deg cinder blocks; the left row is published 2 cm to the left of where it is.")),
         "random-lines" => random_lines(7),
         "point" => point(),
         "push" => push(),

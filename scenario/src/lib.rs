@@ -29,6 +29,6 @@ pub use model::{
 };
 pub use support_region::{
     support_confidence, support_region, support_region_at, FootholdKind, SolePose2, SoleShape,
-    SupportRegion, SupportScratch, SupportSettings,
+    SupportPiece, SupportRegion, SupportScratch, SupportSettings,
 };
 pub use terrain::{ObjectKind, TerrainBox, TerrainGeometry, TerrainObject};

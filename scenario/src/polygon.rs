@@ -248,6 +248,54 @@ pub fn min_width(poly: &[Point2]) -> f64 {
     }
 }
 
+/// A convex counter-clockwise polygon with every edge moved outward by `d`
+/// (vertices where the moved neighbouring edges meet).
+pub fn grow_convex(poly: &[Point2], d: f64) -> Vec<Point2> {
+    let n = poly.len();
+    if n < 3 {
+        return poly.to_vec();
+    }
+    // Outward normal of edge i (from vertex i to i+1) of a CCW polygon.
+    let normal = |i: usize| {
+        let a = poly[i];
+        let b = poly[(i + 1) % n];
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let len = dx.hypot(dy).max(1e-12);
+        [dy / len, -dx / len]
+    };
+    (0..n)
+        .map(|i| {
+            let n0 = normal((i + n - 1) % n);
+            let n1 = normal(i);
+            let m = [n0[0] + n1[0], n0[1] + n1[1]];
+            let k = 1.0 + n0[0] * n1[0] + n0[1] * n1[1];
+            let p = poly[i];
+            if k < 1e-9 {
+                return [p[0] + d * n1[0], p[1] + d * n1[1]];
+            }
+            [p[0] + d * m[0] / k, p[1] + d * m[1] / k]
+        })
+        .collect()
+}
+
+/// Whether two convex counter-clockwise polygons overlap (touching counts),
+/// by the separating axis test over both polygons' edges.
+pub fn convex_overlap(a: &[Point2], b: &[Point2]) -> bool {
+    fn separated(a: &[Point2], b: &[Point2]) -> bool {
+        let n = a.len();
+        (0..n).any(|i| {
+            let p = a[i];
+            let q = a[(i + 1) % n];
+            // b entirely right of the CCW edge p->q separates.
+            b.iter().all(|&r| cross(p, q, r) < -1e-12)
+        })
+    }
+    if a.len() < 3 || b.len() < 3 {
+        return false;
+    }
+    !separated(a, b) && !separated(b, a)
+}
+
 /// An axis-aligned rectangle, counter-clockwise.
 pub fn rectangle(x_min: f64, x_max: f64, y_min: f64, y_max: f64) -> Vec<Point2> {
     vec![
@@ -285,6 +333,12 @@ mod tests {
         assert!((area(&c) - 0.5).abs() < 1e-12);
         let none = clip_convex(&a, &rectangle(5.0, 6.0, 5.0, 6.0));
         assert!(none.is_empty());
+    }
+
+    #[test]
+    fn growing_a_square_adds_the_offset_on_every_side() {
+        let g = grow_convex(&rectangle(0.0, 1.0, 0.0, 2.0), 0.1);
+        assert!((area(&g) - 1.2 * 2.2).abs() < 1e-12);
     }
 
     #[test]

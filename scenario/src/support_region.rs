@@ -83,6 +83,9 @@ impl SoleShape {
     }
 }
 
+/// How far outside the foot the terrain is probed for a slope [m].
+const SLOPE_PROBE: f64 = 0.005;
+
 /// How a support region is computed and classified.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SupportSettings {
@@ -94,6 +97,9 @@ pub struct SupportSettings {
     pub point_size_max: f64,
     /// A region covering this fraction of the sole is full.
     pub full_fraction: f64,
+    /// Support on a face steeper than this, at the sole's rim, is ignored:
+    /// it would slip (atan of mu = 0.8 is 38.7 deg) [rad].
+    pub max_slope: f64,
     /// Supported pieces narrower than this are ignored [m].
     pub min_piece_width: f64,
     /// Supported pieces shorter than this are ignored [m].
@@ -107,6 +113,7 @@ impl Default for SupportSettings {
             line_width_max: 0.01,
             point_size_max: 0.03,
             full_fraction: 0.98,
+            max_slope: 30f64.to_radians(),
             min_piece_width: 0.001,
             min_piece_length: 0.005,
         }
@@ -157,6 +164,25 @@ pub struct SupportRegion {
     pub width: f64,
     /// Indices of the boxes that support the sole.
     pub objects: Vec<usize>,
+    /// Every box touching the sole within the tolerance, kept or dropped.
+    pub pieces: Vec<SupportPiece>,
+}
+
+/// One box's contribution to a support region.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SupportPiece {
+    pub object: usize,
+    /// Area, principal length and smallest width of its part under the sole.
+    pub area: f64,
+    pub length: f64,
+    pub width: f64,
+    /// Whether the sole's outline cuts the box's supporting top (the box
+    /// goes on beyond the sole), as opposed to a top wholly under the sole.
+    pub cut_by_sole: bool,
+    /// Whether this box is the highest under the foot (sets the sole height).
+    pub at_top: bool,
+    /// Why it does not count as support, if it does not.
+    pub dropped: Option<&'static str>,
 }
 
 impl SupportRegion {
@@ -170,6 +196,7 @@ impl SupportRegion {
             length: 0.0,
             width: 0.0,
             objects: Vec::new(),
+            pieces: Vec::new(),
         }
     }
 
@@ -222,10 +249,13 @@ pub fn support_region_at(
     scratch: &mut SupportScratch,
 ) -> SupportRegion {
     let contact_world = sole_to_world(pose, &sole.contact_sole);
+    let footprint_world = sole_to_world(pose, &sole.footprint_sole);
+    let grown_world = polygon::grow_convex(&footprint_world, SLOPE_PROBE);
     let (min, max) = crate::terrain::bounds(&contact_world);
     terrain.candidates(min, max, &mut scratch.candidates);
     scratch.points.clear();
     let mut objects = Vec::new();
+    let mut pieces = Vec::new();
     let z_low = sole_z - settings.height_tolerance;
     for &i in &scratch.candidates {
         let b = &terrain.boxes[i];
@@ -240,17 +270,61 @@ pub fn support_region_at(
             polygon::clip_convex(&above, &contact_world)
         } else {
             above
-                .into_iter()
+                .iter()
+                .copied()
                 .filter(|&p| polygon::contains(&contact_world, p, 1e-9))
                 .collect()
         };
-        // Slivers along the sole's rim (a box corner barely under the
-        // sole) carry nothing reliable given placement errors of centimetres.
+        let inside = b
+            .max_height_in(&footprint_world)
+            .unwrap_or(f64::NEG_INFINITY);
+        let at_top = inside >= sole_z - 1e-6;
+        if piece.is_empty() {
+            if at_top {
+                pieces.push(SupportPiece {
+                    object: i,
+                    area: 0.0,
+                    length: 0.0,
+                    width: 0.0,
+                    cut_by_sole: true,
+                    at_top,
+                    dropped: Some("touches only outside the load-carrying sole"),
+                });
+            }
+            continue;
+        }
         let piece_hull = polygon::convex_hull(&piece);
-        let too_thin =
-            piece_hull.len() < 3 || polygon::min_width(&piece_hull) < settings.min_piece_width;
-        let too_short = polygon::principal_extents(&piece_hull).length < settings.min_piece_length;
-        if !piece.is_empty() && !too_thin && !too_short {
+        let ext = polygon::principal_extents(&piece_hull);
+        let width = if piece_hull.len() >= 3 {
+            polygon::min_width(&piece_hull)
+        } else {
+            0.0
+        };
+        let cut_by_sole = above
+            .iter()
+            .any(|&p| !polygon::contains(&contact_world, p, 1e-9));
+        // Slivers along the sole's rim carry nothing reliable; a sole rim
+        // resting on a face steeper than max_slope slips (the box keeps
+        // rising just outside the foot).
+        let dropped = if width < settings.min_piece_width {
+            Some("a sliver narrower than min_piece_width")
+        } else if ext.length < settings.min_piece_length {
+            Some("a sliver shorter than min_piece_length")
+        } else {
+            let outside = b.max_height_in(&grown_world).unwrap_or(inside);
+            (outside - inside > SLOPE_PROBE * settings.max_slope.tan())
+                .then_some("a face steeper than max_slope")
+        };
+        pieces.push(SupportPiece {
+            object: i,
+            area: polygon::area(&piece_hull),
+            length: ext.length,
+            width,
+            cut_by_sole,
+            at_top,
+            dropped,
+        });
+        if dropped.is_none() {
             objects.push(i);
             scratch
                 .points
@@ -258,7 +332,11 @@ pub fn support_region_at(
         }
     }
     if scratch.points.is_empty() {
-        return SupportRegion::empty();
+        return SupportRegion {
+            sole_z,
+            pieces,
+            ..SupportRegion::empty()
+        };
     }
     let hull = polygon::convex_hull(&scratch.points);
     let area = polygon::area(&hull);
@@ -298,6 +376,7 @@ pub fn support_region_at(
         length: ext.length,
         width,
         objects,
+        pieces,
     }
 }
 

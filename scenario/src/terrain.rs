@@ -96,6 +96,11 @@ pub struct TerrainBox {
     pub vertices: [Point3<f64>; 8],
     pub aabb_min: Vector3<f64>,
     pub aabb_max: Vector3<f64>,
+    /// Whether the box's z axis is vertical (a flat top): queries take a
+    /// short cut.
+    pub upright: bool,
+    /// For an upright box: its xy outline, counter-clockwise.
+    pub outline_xy: [Point2; 4],
 }
 
 /// The 12 edges of a box as vertex-index pairs.
@@ -139,12 +144,21 @@ impl TerrainBox {
             aabb_min = aabb_min.inf(&v.coords);
             aabb_max = aabb_max.sup(&v.coords);
         }
+        let z_axis = pose.rotation * Vector3::z();
+        let upright = z_axis.z.abs() > 1.0 - 1e-12;
+        // Bottom or top face loop, ordered counter-clockwise in xy.
+        let mut outline_xy = [0, 1, 3, 2].map(|i| [vertices[i].x, vertices[i].y]);
+        if crate::polygon::signed_area(&outline_xy) < 0.0 {
+            outline_xy.reverse();
+        }
         TerrainBox {
             pose,
             half_extents: half,
             vertices,
             aabb_min,
             aabb_max,
+            upright,
+            outline_xy,
         }
     }
 
@@ -187,22 +201,32 @@ impl TerrainBox {
     /// box ∩ prism lies on a box face, so clipping the six faces by the
     /// prism's sides and taking the highest vertex is exact.
     pub fn max_height_in(&self, footprint: &[Point2]) -> Option<f64> {
+        if self.upright {
+            return crate::polygon::convex_overlap(footprint, &self.outline_xy)
+                .then_some(self.aabb_max.z);
+        }
         let mut best: Option<f64> = None;
         let n = footprint.len();
+        let mut buf_a = [Point3::origin(); CLIP_CAP];
+        let mut buf_b = [Point3::origin(); CLIP_CAP];
         for face in &BOX_FACES {
-            let mut poly: Vec<Point3<f64>> = face.iter().map(|&i| self.vertices[i]).collect();
+            let mut len = 4;
+            for (k, &i) in face.iter().enumerate() {
+                buf_a[k] = self.vertices[i];
+            }
             for i in 0..n {
                 let p = footprint[i];
                 let q = footprint[(i + 1) % n];
                 let a = q[1] - p[1];
                 let b = -(q[0] - p[0]);
                 let c = a * p[0] + b * p[1];
-                poly = clip_3d_by_vertical_plane(&poly, a, b, c);
-                if poly.is_empty() {
+                len = clip_3d_by_vertical_plane(&buf_a[..len], a, b, c, &mut buf_b);
+                std::mem::swap(&mut buf_a, &mut buf_b);
+                if len == 0 {
                     break;
                 }
             }
-            for v in &poly {
+            for v in &buf_a[..len] {
                 best = Some(best.map_or(v.z, |b: f64| b.max(v.z)));
             }
         }
@@ -212,6 +236,13 @@ impl TerrainBox {
     /// The projection on the xy plane of the part of the box at or above
     /// height `z` (a convex polygon, counter-clockwise; empty if none).
     pub fn projection_above(&self, z: f64) -> Vec<Point2> {
+        if self.upright {
+            return if z <= self.aabb_max.z {
+                self.outline_xy.to_vec()
+            } else {
+                Vec::new()
+            };
+        }
         let mut pts: Vec<Point2> = Vec::with_capacity(20);
         for v in &self.vertices {
             if v.z >= z {
@@ -235,25 +266,37 @@ impl TerrainBox {
     }
 }
 
-/// Keeps the part of a planar 3D polygon where `a x + b y <= c`.
-fn clip_3d_by_vertical_plane(poly: &[Point3<f64>], a: f64, b: f64, c: f64) -> Vec<Point3<f64>> {
+/// Room for a box face clipped by a footprint's sides.
+const CLIP_CAP: usize = 24;
+
+/// Writes into `out` the part of a planar 3D polygon where `a x + b y <= c`;
+/// returns its vertex count.
+fn clip_3d_by_vertical_plane(
+    poly: &[Point3<f64>],
+    a: f64,
+    b: f64,
+    c: f64,
+    out: &mut [Point3<f64>; CLIP_CAP],
+) -> usize {
     let n = poly.len();
-    let mut out = Vec::with_capacity(n + 2);
+    let mut len = 0;
     let side = |p: &Point3<f64>| a * p.x + b * p.y - c;
     for i in 0..n {
         let p = poly[i];
         let q = poly[(i + 1) % n];
         let sp = side(&p);
         let sq = side(&q);
-        if sp <= 0.0 {
-            out.push(p);
+        if sp <= 0.0 && len < CLIP_CAP {
+            out[len] = p;
+            len += 1;
         }
-        if (sp < 0.0 && sq > 0.0) || (sp > 0.0 && sq < 0.0) {
+        if ((sp < 0.0 && sq > 0.0) || (sp > 0.0 && sq < 0.0)) && len < CLIP_CAP {
             let t = sp / (sp - sq);
-            out.push(p + (q - p) * t);
+            out[len] = p + (q - p) * t;
+            len += 1;
         }
     }
-    out
+    len
 }
 
 /// Size of a broad-phase grid cell [m].

@@ -89,13 +89,13 @@ fn a_minimal_file_gets_every_default() {
 }
 
 #[test]
-fn map_error_moves_only_the_named_block() {
+fn map_error_moves_only_the_named_blocks() {
     let s = embedded("lines-map-error").unwrap();
     let published = s.published_terrain();
     assert_eq!(published.len(), s.terrain.len());
     for (truth, map) in s.terrain.iter().zip(&published) {
         let d: Vec<f64> = (0..3).map(|i| map.center[i] - truth.center[i]).collect();
-        if truth.name == "left-2" {
+        if truth.name.starts_with("left-") {
             assert!((d[1] - 0.02).abs() < 1e-12 && d[0].abs() < 1e-12 && d[2].abs() < 1e-12);
             for i in 0..3 {
                 assert!((map.rpy[i] - truth.rpy[i]).abs() < 1e-12);
@@ -307,4 +307,22 @@ fn a_post_gives_a_point_foothold() {
     assert!((r.area - 4e-4).abs() < 1e-9);
     let c = polygon::centroid(&r.polygon_sole);
     assert!((c[0] - 0.02).abs() < 1e-9 && c[1].abs() < 1e-9);
+}
+
+#[test]
+fn a_sole_rim_on_a_45_degree_face_is_no_support() {
+    let s = embedded("lines").unwrap();
+    let t = s.geometry();
+    let block = s.object("left-1").unwrap();
+    let mut sc = SupportScratch::default();
+    let settings = SupportSettings::default();
+    // Beside the edge: the sole's rim rests on the outer face (it would slip).
+    let beside = SolePose2::new(block.center[0], 0.125 + 0.10, 0.0);
+    let r = support_region(&t, &SoleShape::atlas(), &beside, &settings, &mut sc);
+    assert_eq!(r.kind, FootholdKind::Empty, "{r:?}");
+    assert!(r.sole_z.is_nan() || r.sole_z < 0.06);
+    // Wedged between the rows: both rims on inner faces.
+    let wedged = SolePose2::new(block.center[0], 0.0, 0.0);
+    let r = support_region(&t, &SoleShape::atlas(), &wedged, &settings, &mut sc);
+    assert_eq!(r.kind, FootholdKind::Empty, "{r:?}");
 }

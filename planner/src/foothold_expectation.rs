@@ -1,0 +1,188 @@
+//! The expected foothold of a sole pose: the sole snapped onto the terrain
+//! and its support region judged for the planner (accepted or why not, a
+//! quality in 0..1 and how far its centre is from the sole's).
+
+use scenario::polygon::{self, Point2};
+use scenario::{
+    support_region, FootholdKind, SolePose2, SoleShape, SupportRegion, SupportScratch,
+    TerrainGeometry,
+};
+
+use crate::parameters::PlannerParameters;
+
+/// A judged support region.
+#[derive(Debug, Clone)]
+pub struct Expectation {
+    pub region: SupportRegion,
+    /// The region in world xy (for double-support checks).
+    pub polygon_world: Vec<Point2>,
+    /// 1 for the full sole, down to 0.1 for a point.
+    pub quality: f64,
+    /// Distance of the region's centre from the sole frame origin's
+    /// foot centre [m] (lines: the distance of the line from it).
+    pub centre_offset: f64,
+    /// Why the foothold is not acceptable, if it is not.
+    pub rejection: Option<String>,
+}
+
+/// The centre of the sole's contact polygon: where a foothold is best centred.
+pub fn sole_centre(sole: &SoleShape) -> Point2 {
+    polygon::centroid(&sole.contact_sole)
+}
+
+/// Snaps the sole at (x, y, yaw) onto the terrain and judges the foothold.
+pub fn expect_foothold(
+    terrain: &TerrainGeometry,
+    sole: &SoleShape,
+    pose: &SolePose2,
+    params: &PlannerParameters,
+    scratch: &mut SupportScratch,
+) -> Expectation {
+    let region = support_region(terrain, sole, pose, &params.support, scratch);
+    judge(region, sole, pose, params)
+}
+
+/// Judges an already computed region.
+pub fn judge(
+    region: SupportRegion,
+    sole: &SoleShape,
+    pose: &SolePose2,
+    params: &PlannerParameters,
+) -> Expectation {
+    let mut e = judge_region(region, sole, pose, params);
+    if e.rejection.is_none() {
+        e.rejection = unreliable_piece(&e.region, params);
+    }
+    e
+}
+
+/// A placement is refused when any box touches the sole only by a corner
+/// or sliver the sole's outline cuts off (a few centimetres of placement
+/// error change it completely), or when the highest box touches it in a way
+/// that carries no load (a slope at the rim). Posts wholly under the sole
+/// and edges across it are fine.
+fn unreliable_piece(region: &SupportRegion, params: &PlannerParameters) -> Option<String> {
+    for piece in &region.pieces {
+        if let Some(why) = piece.dropped {
+            if piece.at_top {
+                return Some(format!("the sole rests on {why} (object {})", piece.object));
+            }
+            continue;
+        }
+        let line_like =
+            piece.width <= params.support.line_width_max && piece.length >= params.min_line_length;
+        if piece.cut_by_sole && piece.area < params.min_foothold_area && !line_like {
+            return Some(format!(
+                "the sole's rim catches a {:.1} cm^2 corner of object {}",
+                piece.area * 1e4,
+                piece.object
+            ));
+        }
+    }
+    None
+}
+
+fn judge_region(
+    region: SupportRegion,
+    sole: &SoleShape,
+    pose: &SolePose2,
+    params: &PlannerParameters,
+) -> Expectation {
+    let polygon_world: Vec<Point2> = region
+        .foothold_vertices()
+        .iter()
+        .map(|&p| pose.to_world(p))
+        .collect();
+    let c = sole_centre(sole);
+    let (quality, centre_offset, rejection) = match region.kind {
+        FootholdKind::Empty | FootholdKind::Unknown => (
+            0.0,
+            0.0,
+            Some("no terrain under the sole (a gap)".to_string()),
+        ),
+        FootholdKind::Full => (1.0, dist(polygon::centroid(&region.polygon_sole), c), None),
+        FootholdKind::Partial => {
+            let q = (region.area / sole.contact_area()).clamp(0.0, 1.0);
+            let off = dist(polygon::centroid(&region.polygon_sole), c);
+            let rej = (region.area < params.min_foothold_area).then(|| {
+                format!(
+                    "partial foothold of {:.1} cm^2 is below min_foothold_area {:.1} cm^2",
+                    region.area * 1e4,
+                    params.min_foothold_area * 1e4
+                )
+            });
+            (0.2 + 0.8 * q, off, rej)
+        }
+        FootholdKind::Line => {
+            let off = match region.line_sole {
+                Some([a, b]) => point_line_distance(c, a, b),
+                None => 0.0,
+            };
+            let rej = (region.length < params.min_line_length).then(|| {
+                format!(
+                    "line foothold of {:.1} cm is shorter than min_line_length {:.1} cm",
+                    region.length * 100.0,
+                    params.min_line_length * 100.0
+                )
+            });
+            (0.2 * (region.length / 0.2).min(1.0), off, rej)
+        }
+        FootholdKind::Point => {
+            let off = dist(polygon::centroid(&region.polygon_sole), c);
+            let rej = (!params.allow_points).then(|| "point footholds are not allowed".to_string());
+            (0.05, off, rej)
+        }
+    };
+    Expectation {
+        region,
+        polygon_world,
+        quality,
+        centre_offset,
+        rejection,
+    }
+}
+
+fn dist(a: Point2, b: Point2) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// Distance from `p` to the infinite line through a and b.
+fn point_line_distance(p: Point2, a: Point2, b: Point2) -> f64 {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let len = d[0].hypot(d[1]);
+    if len < 1e-12 {
+        return dist(p, a);
+    }
+    ((p[0] - a[0]) * d[1] - (p[1] - a[1]) * d[0]).abs() / len
+}
+
+/// Whether two footholds together span a support the robot can regain
+/// balance over (paper §V: "as long as the combination of left and right
+/// footholds provides a sufficiently large support area"). Gives the
+/// reason when they do not.
+pub fn double_support_ok(
+    a_world: &[Point2],
+    b_world: &[Point2],
+    params: &PlannerParameters,
+) -> Result<(), String> {
+    let mut pts = a_world.to_vec();
+    pts.extend_from_slice(b_world);
+    let hull = polygon::convex_hull(&pts);
+    let area = polygon::area(&hull);
+    let width = polygon::min_width(&hull);
+    if area < params.min_double_support_area {
+        return Err(format!(
+            "the two footholds span {:.0} cm^2, below min_double_support_area {:.0} cm^2",
+            area * 1e4,
+            params.min_double_support_area * 1e4
+        ));
+    }
+    if width < params.min_double_support_width {
+        return Err(format!(
+            "the two footholds span only {:.1} cm across, below min_double_support_width {:.1} cm",
+            width * 100.0,
+            params.min_double_support_width * 100.0
+        ));
+    }
+    Ok(())
+}

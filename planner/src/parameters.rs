@@ -1,0 +1,215 @@
+//! Planner parameters: defaults first, a few named overrides, checked once.
+//!
+//! The reach limits are relative to the stance foot, in its frame: a step
+//! of the left foot lands at (dx, +width, dyaw) from the right foot.
+
+use scenario::SupportSettings;
+use thiserror::Error;
+
+/// A parameter that makes no sense.
+#[derive(Debug, Error, PartialEq)]
+#[error("bad parameter `{name}`: {reason}")]
+pub struct ParameterError {
+    pub name: &'static str,
+    pub reason: String,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannerParameters {
+    /// Largest forward reach of the swing foot from the stance foot [m].
+    pub max_step_length: f64,
+    /// Largest backward reach [m].
+    pub max_step_back: f64,
+    /// Lateral distance between the feet [m].
+    pub max_step_width: f64,
+    pub min_step_width: f64,
+    /// Step width used for the goal feet and the lattice centre [m].
+    pub nominal_step_width: f64,
+    /// Largest yaw change between the feet [rad].
+    pub max_step_yaw: f64,
+    /// Largest height change between the feet [m].
+    pub max_step_height: f64,
+    /// Nominal swing and transfer (DESIGN §4: 0.6 s and 0.25 s) [s].
+    pub swing_time: f64,
+    pub transfer_time: f64,
+    /// Swing time when the stance foothold is a point (the paper: shorter
+    /// swings help on poor stance); interpolated by stance quality [s].
+    pub fast_swing_time: f64,
+    /// Swing apex above the higher of the two footholds [m].
+    pub swing_height: f64,
+    /// Smallest accepted area foothold [m^2].
+    pub min_foothold_area: f64,
+    /// Shortest accepted line foothold [m].
+    pub min_line_length: f64,
+    /// Whether point footholds are accepted at all.
+    pub allow_points: bool,
+    /// The two footholds of a double support, together, must span this
+    /// area [m^2] and this width [m] so the robot can regain balance.
+    pub min_double_support_area: f64,
+    pub min_double_support_width: f64,
+    /// Weighted A*: f = g + w h.
+    pub heuristic_weight: f64,
+    /// Wall-clock limit for one request [s].
+    pub time_budget: f64,
+    pub max_steps: usize,
+    /// Lattice resolution of step positions [m] and yaws [rad].
+    pub position_resolution: f64,
+    pub yaw_resolution: f64,
+    /// Lattice resolution of step widths [m].
+    pub width_resolution: f64,
+    /// Cost per step, per metre of swing travel, per radian of turning,
+    /// for a poor foothold (1 - quality) and per metre of foothold centre
+    /// offset from the sole centre.
+    pub cost_per_step: f64,
+    pub cost_per_metre: f64,
+    pub cost_per_radian: f64,
+    pub cost_poor_foothold: f64,
+    pub cost_off_centre: f64,
+    pub support: SupportSettings,
+}
+
+impl Default for PlannerParameters {
+    fn default() -> Self {
+        PlannerParameters {
+            max_step_length: 0.40,
+            max_step_back: 0.15,
+            max_step_width: 0.35,
+            min_step_width: 0.18,
+            nominal_step_width: 0.25,
+            max_step_yaw: 0.45,
+            max_step_height: 0.25,
+            swing_time: 0.6,
+            transfer_time: 0.25,
+            fast_swing_time: 0.45,
+            swing_height: 0.10,
+            min_foothold_area: 0.004,
+            min_line_length: 0.08,
+            allow_points: true,
+            min_double_support_area: 0.015,
+            min_double_support_width: 0.08,
+            heuristic_weight: 3.0,
+            time_budget: 0.5,
+            max_steps: 60,
+            position_resolution: 0.05,
+            yaw_resolution: 0.2,
+            width_resolution: 0.06,
+            cost_per_step: 1.0,
+            cost_per_metre: 1.0,
+            cost_per_radian: 0.5,
+            cost_poor_foothold: 1.0,
+            cost_off_centre: 4.0,
+            support: SupportSettings::default(),
+        }
+    }
+}
+
+impl PlannerParameters {
+    /// Checks ranges and consistency; every failure names the parameter.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        let bad = |name: &'static str, reason: String| Err(ParameterError { name, reason });
+        let positive: [(&'static str, f64); 18] = [
+            ("max_step_length", self.max_step_length),
+            ("max_step_width", self.max_step_width),
+            ("min_step_width", self.min_step_width),
+            ("nominal_step_width", self.nominal_step_width),
+            ("max_step_yaw", self.max_step_yaw),
+            ("max_step_height", self.max_step_height),
+            ("swing_time", self.swing_time),
+            ("transfer_time", self.transfer_time),
+            ("fast_swing_time", self.fast_swing_time),
+            ("swing_height", self.swing_height),
+            ("min_foothold_area", self.min_foothold_area),
+            ("min_line_length", self.min_line_length),
+            ("heuristic_weight", self.heuristic_weight),
+            ("time_budget", self.time_budget),
+            ("position_resolution", self.position_resolution),
+            ("yaw_resolution", self.yaw_resolution),
+            ("width_resolution", self.width_resolution),
+            ("support.height_tolerance", self.support.height_tolerance),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(name, format!("must be positive and finite, got {v}"));
+            }
+        }
+        let non_negative: [(&'static str, f64); 8] = [
+            ("max_step_back", self.max_step_back),
+            ("min_double_support_area", self.min_double_support_area),
+            ("min_double_support_width", self.min_double_support_width),
+            ("cost_per_step", self.cost_per_step),
+            ("cost_per_metre", self.cost_per_metre),
+            ("cost_per_radian", self.cost_per_radian),
+            ("cost_poor_foothold", self.cost_poor_foothold),
+            ("cost_off_centre", self.cost_off_centre),
+        ];
+        for (name, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(name, format!("must be >= 0 and finite, got {v}"));
+            }
+        }
+        if self.min_step_width > self.max_step_width {
+            return bad(
+                "min_step_width",
+                format!(
+                    "{} exceeds max_step_width {}",
+                    self.min_step_width, self.max_step_width
+                ),
+            );
+        }
+        if !(self.min_step_width..=self.max_step_width).contains(&self.nominal_step_width) {
+            return bad(
+                "nominal_step_width",
+                format!(
+                    "{} is outside min_step_width..max_step_width ({}..{})",
+                    self.nominal_step_width, self.min_step_width, self.max_step_width
+                ),
+            );
+        }
+        if self.max_step_length > 1.5 || self.max_step_width > 1.5 {
+            return bad(
+                "max_step_length",
+                "steps longer than 1.5 m are not walkable".into(),
+            );
+        }
+        if self.max_step_yaw > std::f64::consts::PI {
+            return bad("max_step_yaw", format!("{} exceeds pi", self.max_step_yaw));
+        }
+        if self.fast_swing_time > self.swing_time {
+            return bad(
+                "fast_swing_time",
+                format!(
+                    "{} exceeds swing_time {}",
+                    self.fast_swing_time, self.swing_time
+                ),
+            );
+        }
+        if self.heuristic_weight < 1.0 {
+            return bad(
+                "heuristic_weight",
+                format!("must be >= 1, got {}", self.heuristic_weight),
+            );
+        }
+        if self.time_budget > 60.0 {
+            return bad(
+                "time_budget",
+                format!("{} s exceeds 60 s", self.time_budget),
+            );
+        }
+        if self.max_steps == 0 || self.max_steps > 1000 {
+            return bad(
+                "max_steps",
+                format!("must be within 1..1000, got {}", self.max_steps),
+            );
+        }
+        if self.position_resolution > 0.5 * self.max_step_length {
+            return bad(
+                "position_resolution",
+                format!(
+                    "{} is coarser than half the step length",
+                    self.position_resolution
+                ),
+            );
+        }
+        Ok(())
+    }
+}
