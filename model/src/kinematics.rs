@@ -150,3 +150,59 @@ pub fn forward_kinematics_acceleration(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::JointLimits;
+    use crate::spatial::Inertia;
+
+    fn body(axis: Vector3<f64>) -> Body {
+        let inf = f64::INFINITY;
+        Body {
+            name: "b".into(),
+            joint_name: "j".into(),
+            parent: Some(0),
+            placement: Se3::from_xyz_rpy([0.1, 0.2, 0.3], [0.3, -0.4, 0.5]),
+            joint: JointKind::Revolute { axis },
+            limits: JointLimits {
+                lower: -inf,
+                upper: inf,
+                velocity: inf,
+                effort: inf,
+                damping: 0.0,
+                friction: 0.0,
+            },
+            inertia: Inertia::zero(),
+            idx_q: 0,
+            idx_v: 0,
+            axis_kind: AxisKind::of(&axis),
+        }
+    }
+
+    #[test]
+    fn revolute_fast_paths_match_axis_angle() {
+        let axes = [
+            Vector3::x(),
+            -Vector3::x(),
+            Vector3::y(),
+            -Vector3::y(),
+            Vector3::z(),
+            -Vector3::z(),
+            Vector3::new(1.0, 2.0, -0.5).normalize(),
+        ];
+        for axis in axes {
+            let b = body(axis);
+            let q = 0.77;
+            let got = joint_placement(&b, &[q]);
+            let r = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), q);
+            let want = b.placement.rot * r.matrix();
+            assert!((got.rot - want).norm() < 1e-14, "axis {axis:?}");
+            assert_eq!(got.trans, b.placement.trans);
+        }
+        assert_eq!(
+            AxisKind::of(&Vector3::new(1.0, 2.0, -0.5).normalize()),
+            AxisKind::General
+        );
+    }
+}
