@@ -7,7 +7,10 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use estimator::{Estimator, EstimatorSettings, ImuSample, LegKinematics, ModelKinematics, SensorsIn, SoleKinematics, Wrench};
+use estimator::{
+    Estimator, EstimatorSettings, ImuSample, LegKinematics, ModelKinematics, SensorsIn,
+    SoleKinematics, Wrench,
+};
 
 /// A recorded-like message stream: standing posture with small joint motion
 /// and noise-like perturbations, feet loaded.
@@ -19,7 +22,10 @@ struct Stream {
 }
 
 fn stream(n: usize) -> Stream {
-    let names: Vec<String> = model::atlas::JOINT_NAMES.iter().map(|s| s.to_string()).collect();
+    let names: Vec<String> = model::atlas::JOINT_NAMES
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     let mut q = Vec::with_capacity(n);
     let mut qd = Vec::with_capacity(n);
     for k in 0..n {
@@ -37,7 +43,12 @@ fn stream(n: usize) -> Stream {
         q.push(qk);
         qd.push(qdk);
     }
-    Stream { names, q, qd, tau: vec![0.0; 30] }
+    Stream {
+        names,
+        q,
+        qd,
+        tau: vec![0.0; 30],
+    }
 }
 
 fn view<'a>(s: &'a Stream, k: usize) -> SensorsIn<'a> {
@@ -51,7 +62,10 @@ fn view_at<'a>(s: &'a Stream, k: usize, utime: i64) -> SensorsIn<'a> {
         joint_position: &s.q[k],
         joint_velocity: &s.qd[k],
         joint_effort: &s.tau,
-        foot_wrench_sole: [Wrench { force: [0.0, 0.0, 895.0], torque: [1.0, -2.0, 0.0] }; 2],
+        foot_wrench_sole: [Wrench {
+            force: [0.0, 0.0, 895.0],
+            torque: [1.0, -2.0, 0.0],
+        }; 2],
         imu: ImuSample {
             orientation_wxyz: [1.0, 0.0, 0.0, 0.0],
             angular_velocity_imu: [0.001, -0.002, 0.0005],
@@ -68,7 +82,12 @@ fn percentiles(mut ns: Vec<f64>) -> (f64, f64) {
 fn bench(c: &mut Criterion) {
     let n = 20_000;
     let s = stream(n);
-    let mut est = Estimator::new(EstimatorSettings::default(), ModelKinematics::atlas().unwrap(), model::atlas::JOINT_NAMES.map(String::from)).unwrap();
+    let mut est = Estimator::new(
+        EstimatorSettings::default(),
+        ModelKinematics::atlas().unwrap(),
+        model::atlas::JOINT_NAMES.map(String::from),
+    )
+    .unwrap();
     let mut kin = ModelKinematics::atlas().unwrap();
     let mut soles = [SoleKinematics::default(); 2];
     let mut qa = [0.0; 30];
@@ -77,7 +96,12 @@ fn bench(c: &mut Criterion) {
     for k in 0..n {
         black_box(est.step(&view(&s, k)));
     }
-    let mut est = Estimator::new(EstimatorSettings::default(), ModelKinematics::atlas().unwrap(), model::atlas::JOINT_NAMES.map(String::from)).unwrap();
+    let mut est = Estimator::new(
+        EstimatorSettings::default(),
+        ModelKinematics::atlas().unwrap(),
+        model::atlas::JOINT_NAMES.map(String::from),
+    )
+    .unwrap();
     let mut t_step = Vec::with_capacity(n);
     let mut t_fk = Vec::with_capacity(n);
     for k in 0..n {

@@ -88,7 +88,8 @@ impl BaseKalman {
         if specific_force_pelvis.is_some() {
             f.fixed_view_mut::<3, 3>(P, B)
                 .copy_from(&(world_r_pelvis * (-0.5 * dt * dt)));
-            f.fixed_view_mut::<3, 3>(V, B).copy_from(&(world_r_pelvis * -dt));
+            f.fixed_view_mut::<3, 3>(V, B)
+                .copy_from(&(world_r_pelvis * -dt));
         }
         let mut cov = f * self.cov * f.transpose();
         let qa = sigma_a * sigma_a;
@@ -159,7 +160,11 @@ mod tests {
         }
         // The bias is learnt slowly (time constant tens of seconds: the position
         // anchor absorbs most of it); by 60 s it is mostly learnt.
-        assert!((kf.accel_bias_pelvis().x - 0.05).abs() < 0.01, "{}", kf.accel_bias_pelvis());
+        assert!(
+            (kf.accel_bias_pelvis().x - 0.05).abs() < 0.01,
+            "{}",
+            kf.accel_bias_pelvis()
+        );
         assert!(kf.velocity().norm() < 1e-4);
     }
 }

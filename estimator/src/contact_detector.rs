@@ -9,7 +9,10 @@ pub struct Wrench {
 
 impl Wrench {
     pub fn is_finite(&self) -> bool {
-        self.force.iter().chain(self.torque.iter()).all(|v| v.is_finite())
+        self.force
+            .iter()
+            .chain(self.torque.iter())
+            .all(|v| v.is_finite())
     }
 }
 
@@ -73,9 +76,23 @@ mod tests {
             p[2] * f[0] - p[0] * f[2],
             p[0] * f[1] - p[1] * f[0],
         ];
-        let cop = cop_sole(&Wrench { force: f, torque: tau }, 1.0).unwrap();
+        let cop = cop_sole(
+            &Wrench {
+                force: f,
+                torque: tau,
+            },
+            1.0,
+        )
+        .unwrap();
         assert!((cop[0] - p[0]).abs() < 1e-12 && (cop[1] - p[1]).abs() < 1e-12);
-        assert!(cop_sole(&Wrench { force: [0.0, 0.0, 0.5], torque: tau }, 1.0).is_none());
+        assert!(cop_sole(
+            &Wrench {
+                force: [0.0, 0.0, 0.5],
+                torque: tau
+            },
+            1.0
+        )
+        .is_none());
     }
 
     #[test]

@@ -215,7 +215,11 @@ impl<K: LegKinematics> Estimator<K> {
     }
 
     /// Gather the joints into URDF order; returns (positions ok, velocities ok).
-    fn read_joints<S: AsRef<str>>(&mut self, s: &SensorsIn<'_, S>, faults: &mut i32) -> (bool, bool) {
+    fn read_joints<S: AsRef<str>>(
+        &mut self,
+        s: &SensorsIn<'_, S>,
+        faults: &mut i32,
+    ) -> (bool, bool) {
         let n = s.joint_position.len();
         if !self.update_layout(s.joint_name, n) || n == 0 {
             *faults |= faults::MISSING_SENSOR;
@@ -259,7 +263,10 @@ impl<K: LegKinematics> Estimator<K> {
     }
 
     /// Process one sensor message.
-    pub fn step<S: AsRef<str>>(&mut self, s: &SensorsIn<'_, S>) -> (&RobotStateEstimate, &EstimatorStatus) {
+    pub fn step<S: AsRef<str>>(
+        &mut self,
+        s: &SensorsIn<'_, S>,
+    ) -> (&RobotStateEstimate, &EstimatorStatus) {
         let mut faults = 0;
         let mut reinit = !self.initialised;
 
@@ -287,9 +294,16 @@ impl<K: LegKinematics> Estimator<K> {
         // Sensors.
         let (q_ok, qd_ok) = self.read_joints(s, &mut faults);
         let imu = self.orientation.to_pelvis(&s.imu);
-        if imu.world_r_pelvis.is_none() || imu.angular_velocity_pelvis.is_none() || imu.specific_force_pelvis.is_none() {
+        if imu.world_r_pelvis.is_none()
+            || imu.angular_velocity_pelvis.is_none()
+            || imu.specific_force_pelvis.is_none()
+        {
             let all_zero = s.imu.orientation_wxyz.iter().all(|&c| c == 0.0);
-            faults |= if all_zero { faults::MISSING_SENSOR } else { faults::NONFINITE };
+            faults |= if all_zero {
+                faults::MISSING_SENSOR
+            } else {
+                faults::NONFINITE
+            };
         }
 
         // Contacts and CoPs; a non-finite wrench holds the previous contact state.
@@ -361,7 +375,8 @@ impl<K: LegKinematics> Estimator<K> {
         }
         let [x0, y0] = self.settings.initial_pelvis_xy_m;
         let p0 = Vector3::new(x0, y0, -lowest);
-        self.base.reset(p0, 1e-3, 0.05, self.settings.accel_bias_initial_sigma);
+        self.base
+            .reset(p0, 1e-3, 0.05, self.settings.accel_bias_initial_sigma);
         self.odometry.release_all();
         // Start moving if the legs say so: one odometry velocity update.
         let omega_world = omega_pelvis.map(|w| world_r_pelvis * w);
@@ -382,13 +397,13 @@ impl<K: LegKinematics> Estimator<K> {
         imu: &crate::orientation_filter::ImuInPelvis,
     ) {
         let dt_filter = dt.min(self.settings.max_gap_s);
-        let world_r_pelvis = self
-            .orientation
-            .update(dt_filter, imu.world_r_pelvis, imu.angular_velocity_pelvis);
+        let world_r_pelvis =
+            self.orientation
+                .update(dt_filter, imu.world_r_pelvis, imu.angular_velocity_pelvis);
         let r = world_r_pelvis.to_rotation_matrix().into_inner();
-        let omega_pelvis = imu.angular_velocity_pelvis.unwrap_or_else(|| {
-            world_r_pelvis.inverse() * self.out.pelvis_angular_velocity_world
-        });
+        let omega_pelvis = imu
+            .angular_velocity_pelvis
+            .unwrap_or_else(|| world_r_pelvis.inverse() * self.out.pelvis_angular_velocity_world);
         let omega_world = world_r_pelvis * omega_pelvis;
 
         if q_ok {
@@ -399,7 +414,8 @@ impl<K: LegKinematics> Estimator<K> {
             self.ws.q = self.joints.q;
         }
 
-        self.base.predict(dt, &r, imu.specific_force_pelvis.as_ref());
+        self.base
+            .predict(dt, &r, imu.specific_force_pelvis.as_ref());
 
         if q_ok {
             self.kinematics.soles(&self.joints.q, &mut self.ws.soles);

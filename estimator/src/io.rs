@@ -130,11 +130,23 @@ pub struct Heartbeat {
 /// were faulty in the last second, else OK.
 pub fn process_status(h: &Heartbeat) -> process_status_t {
     let (health, message) = if h.ticks > 0 && !h.valid {
-        (process_status_t::HEALTH_ERROR, "no usable sensors yet: not initialised".to_string())
+        (
+            process_status_t::HEALTH_ERROR,
+            "no usable sensors yet: not initialised".to_string(),
+        )
     } else if h.faults_seen != 0 {
-        (process_status_t::HEALTH_WARN, format!("input faults in the last second: {}", fault_names(h.faults_seen)))
+        (
+            process_status_t::HEALTH_WARN,
+            format!(
+                "input faults in the last second: {}",
+                fault_names(h.faults_seen)
+            ),
+        )
     } else if h.ticks == 0 {
-        (process_status_t::HEALTH_WARN, "waiting for ATLAS_STATE".to_string())
+        (
+            process_status_t::HEALTH_WARN,
+            "waiting for ATLAS_STATE".to_string(),
+        )
     } else {
         (process_status_t::HEALTH_OK, "ok".to_string())
     };
@@ -161,7 +173,11 @@ pub fn fault_names(f: i32) -> String {
         (REINITIALISED, "reinitialised"),
         (GAP, "gap"),
     ];
-    let v: Vec<&str> = names.iter().filter(|(b, _)| f & b != 0).map(|(_, n)| *n).collect();
+    let v: Vec<&str> = names
+        .iter()
+        .filter(|(b, _)| f & b != 0)
+        .map(|(_, n)| *n)
+        .collect();
     v.join(" ")
 }
 
@@ -173,13 +189,18 @@ mod tests {
     #[test]
     fn robot_state_round_trips_through_the_wire() {
         let names: [String; NUM_JOINTS] = model::atlas::JOINT_NAMES.map(String::from);
-        let mut e = RobotStateEstimate::default();
-        e.utime = 123_000;
-        e.pelvis_position_world = nalgebra::Vector3::new(0.1, -0.2, 0.9);
-        e.pelvis_orientation_world = nalgebra::UnitQuaternion::from_euler_angles(0.1, 0.2, 0.3);
-        e.pelvis_linear_velocity_world = nalgebra::Vector3::new(0.5, 0.0, -0.1);
+        let mut e = RobotStateEstimate {
+            utime: 123_000,
+            pelvis_position_world: nalgebra::Vector3::new(0.1, -0.2, 0.9),
+            pelvis_orientation_world: nalgebra::UnitQuaternion::from_euler_angles(0.1, 0.2, 0.3),
+            pelvis_linear_velocity_world: nalgebra::Vector3::new(0.5, 0.0, -0.1),
+            ..Default::default()
+        };
         e.joint_position[21] = 1.25;
-        e.foot_wrench_sole[1] = Wrench { force: [1.0, 2.0, 800.0], torque: [3.0, -4.0, 5.0] };
+        e.foot_wrench_sole[1] = Wrench {
+            force: [1.0, 2.0, 800.0],
+            torque: [3.0, -4.0, 5.0],
+        };
         let mut m = robot_state_template(&names);
         fill_robot_state(&e, &mut m);
         let back = robot_state_t::decode(&m.encode().unwrap()).unwrap();
@@ -195,9 +216,11 @@ mod tests {
 
     #[test]
     fn atlas_state_view_maps_every_field() {
-        let mut m = atlas_state_t::default();
-        m.utime = 42;
-        m.joint_position = vec![0.5; 30];
+        let mut m = atlas_state_t {
+            utime: 42,
+            joint_position: vec![0.5; 30],
+            ..Default::default()
+        };
         m.foot_wrench[1].force = [1.0, 2.0, 3.0];
         m.imu.orientation.w = 0.5;
         m.imu.orientation.z = -0.5;

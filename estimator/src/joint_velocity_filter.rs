@@ -31,63 +31,63 @@ impl<const N: usize> JointVelocityFilter<N> {
 
 /// Fixed point of the discrete Riccati equation for the (q, q̇) model, H = I.
 fn steady_state_gain(dt: f64, sigma_q: f64, sigma_qd: f64, sigma_a: f64) -> [[f64; 2]; 2] {
-        // Discretised white-noise acceleration: Q = q_c [[dt^3/3, dt^2/2],[dt^2/2, dt]].
-        let qc = sigma_a * sigma_a;
-        let qm = [
-            [qc * dt.powi(3) / 3.0, qc * dt * dt / 2.0],
-            [qc * dt * dt / 2.0, qc * dt],
+    // Discretised white-noise acceleration: Q = q_c [[dt^3/3, dt^2/2],[dt^2/2, dt]].
+    let qc = sigma_a * sigma_a;
+    let qm = [
+        [qc * dt.powi(3) / 3.0, qc * dt * dt / 2.0],
+        [qc * dt * dt / 2.0, qc * dt],
+    ];
+    let r = [sigma_q * sigma_q, sigma_qd * sigma_qd];
+    let mut p = [[r[0], 0.0], [0.0, r[1]]];
+    let mut k = [[0.0; 2]; 2];
+    for _ in 0..10_000 {
+        // Predict: P = F P F^T + Q, F = [[1, dt], [0, 1]].
+        let pp = [
+            [
+                p[0][0] + dt * (p[1][0] + p[0][1]) + dt * dt * p[1][1] + qm[0][0],
+                p[0][1] + dt * p[1][1] + qm[0][1],
+            ],
+            [p[1][0] + dt * p[1][1] + qm[1][0], p[1][1] + qm[1][1]],
         ];
-        let r = [sigma_q * sigma_q, sigma_qd * sigma_qd];
-        let mut p = [[r[0], 0.0], [0.0, r[1]]];
-        let mut k = [[0.0; 2]; 2];
-        for _ in 0..10_000 {
-            // Predict: P = F P F^T + Q, F = [[1, dt], [0, 1]].
-            let pp = [
-                [
-                    p[0][0] + dt * (p[1][0] + p[0][1]) + dt * dt * p[1][1] + qm[0][0],
-                    p[0][1] + dt * p[1][1] + qm[0][1],
-                ],
-                [p[1][0] + dt * p[1][1] + qm[1][0], p[1][1] + qm[1][1]],
-            ];
-            // Update with H = I, R = diag(r): K = P (P + R)^-1.
-            let s = [[pp[0][0] + r[0], pp[0][1]], [pp[1][0], pp[1][1] + r[1]]];
-            let det = s[0][0] * s[1][1] - s[0][1] * s[1][0];
-            let si = [
-                [s[1][1] / det, -s[0][1] / det],
-                [-s[1][0] / det, s[0][0] / det],
-            ];
-            let kn = [
-                [
-                    pp[0][0] * si[0][0] + pp[0][1] * si[1][0],
-                    pp[0][0] * si[0][1] + pp[0][1] * si[1][1],
-                ],
-                [
-                    pp[1][0] * si[0][0] + pp[1][1] * si[1][0],
-                    pp[1][0] * si[0][1] + pp[1][1] * si[1][1],
-                ],
-            ];
-            // P = (I - K) P_pred
-            let pn = [
-                [
-                    (1.0 - kn[0][0]) * pp[0][0] - kn[0][1] * pp[1][0],
-                    (1.0 - kn[0][0]) * pp[0][1] - kn[0][1] * pp[1][1],
-                ],
-                [
-                    -kn[1][0] * pp[0][0] + (1.0 - kn[1][1]) * pp[1][0],
-                    -kn[1][0] * pp[0][1] + (1.0 - kn[1][1]) * pp[1][1],
-                ],
-            ];
-            let change = (0..2)
-                .flat_map(|i| (0..2).map(move |j| (i, j)))
-                .map(|(i, j)| (kn[i][j] - k[i][j]).abs())
-                .fold(0.0, f64::max);
-            k = kn;
-            p = pn;
-            if change < 1e-14 {
-                break;
-            }
+        // Update with H = I, R = diag(r): K = P (P + R)^-1.
+        let s = [[pp[0][0] + r[0], pp[0][1]], [pp[1][0], pp[1][1] + r[1]]];
+        let det = s[0][0] * s[1][1] - s[0][1] * s[1][0];
+        let si = [
+            [s[1][1] / det, -s[0][1] / det],
+            [-s[1][0] / det, s[0][0] / det],
+        ];
+        let kn = [
+            [
+                pp[0][0] * si[0][0] + pp[0][1] * si[1][0],
+                pp[0][0] * si[0][1] + pp[0][1] * si[1][1],
+            ],
+            [
+                pp[1][0] * si[0][0] + pp[1][1] * si[1][0],
+                pp[1][0] * si[0][1] + pp[1][1] * si[1][1],
+            ],
+        ];
+        // P = (I - K) P_pred
+        let pn = [
+            [
+                (1.0 - kn[0][0]) * pp[0][0] - kn[0][1] * pp[1][0],
+                (1.0 - kn[0][0]) * pp[0][1] - kn[0][1] * pp[1][1],
+            ],
+            [
+                -kn[1][0] * pp[0][0] + (1.0 - kn[1][1]) * pp[1][0],
+                -kn[1][0] * pp[0][1] + (1.0 - kn[1][1]) * pp[1][1],
+            ],
+        ];
+        let change = (0..2)
+            .flat_map(|i| (0..2).map(move |j| (i, j)))
+            .map(|(i, j)| (kn[i][j] - k[i][j]).abs())
+            .fold(0.0, f64::max);
+        k = kn;
+        p = pn;
+        if change < 1e-14 {
+            break;
         }
-        k
+    }
+    k
 }
 
 impl<const N: usize> JointVelocityFilter<N> {
@@ -140,7 +140,11 @@ mod tests {
         // Fixed point of P = (P + qv) r / (P + qv + r): P- solves P-^2 - qv P- - qv r = 0.
         let pm = 0.5 * (qv + (qv * qv + 4.0 * qv * r).sqrt());
         let k = pm / (pm + r);
-        assert!((f.gain()[1][1] - k).abs() < 1e-6, "{} vs {k}", f.gain()[1][1]);
+        assert!(
+            (f.gain()[1][1] - k).abs() < 1e-6,
+            "{} vs {k}",
+            f.gain()[1][1]
+        );
     }
 
     #[test]

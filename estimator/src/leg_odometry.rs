@@ -78,8 +78,8 @@ impl LegOdometry {
         let cop_offset_pelvis = sole_r * Vector3::new(foot.cop_sole[0], foot.cop_sole[1], 0.0);
         let r_cop_pelvis = sole_p + cop_offset_pelvis;
         let v_cop_rel_pelvis = v_sole_rel + w_foot_rel.cross(&cop_offset_pelvis);
-        let pelvis_velocity_world =
-            -omega_world.cross(&(world_r_pelvis * r_cop_pelvis)) - world_r_pelvis * v_cop_rel_pelvis;
+        let pelvis_velocity_world = -omega_world.cross(&(world_r_pelvis * r_cop_pelvis))
+            - world_r_pelvis * v_cop_rel_pelvis;
         let foot_angular_velocity_world = omega_world + world_r_pelvis * w_foot_rel;
 
         let sole_offset_world = world_r_pelvis * sole_p;

@@ -22,7 +22,7 @@ pub mod settings;
 
 pub use contact_detector::Wrench;
 pub use estimator::{faults, Estimator, EstimatorStatus, RobotStateEstimate, SensorsIn};
-pub use model_kinematics::ModelKinematics;
 pub use kinematics::{LegKinematics, SoleKinematics, LEFT, NUM_JOINTS, RIGHT};
+pub use model_kinematics::ModelKinematics;
 pub use orientation_filter::ImuSample;
 pub use settings::EstimatorSettings;

@@ -34,8 +34,22 @@ pub struct ModelKinematics {
 }
 
 const LEGS: [[&str; 6]; 2] = [
-    ["l_leg_hpz", "l_leg_hpx", "l_leg_hpy", "l_leg_kny", "l_leg_aky", "l_leg_akx"],
-    ["r_leg_hpz", "r_leg_hpx", "r_leg_hpy", "r_leg_kny", "r_leg_aky", "r_leg_akx"],
+    [
+        "l_leg_hpz",
+        "l_leg_hpx",
+        "l_leg_hpy",
+        "l_leg_kny",
+        "l_leg_aky",
+        "l_leg_akx",
+    ],
+    [
+        "r_leg_hpz",
+        "r_leg_hpx",
+        "r_leg_hpy",
+        "r_leg_kny",
+        "r_leg_aky",
+        "r_leg_akx",
+    ],
 ];
 
 impl ModelKinematics {
@@ -104,7 +118,7 @@ impl LegKinematics for ModelKinematics {
         for (i, &k) in self.q_index.iter().enumerate() {
             self.q[k] = q[i];
         }
-        for side in 0..2 {
+        for (side, out) in out.iter_mut().enumerate() {
             let frame = self.sole_frame[side];
             // Indices were checked at construction; an error here cannot happen,
             // and if it did the previous value is kept rather than panicking.
@@ -123,12 +137,13 @@ impl LegKinematics for ModelKinematics {
             let Ok(m) = frame_placement(&self.model, &mut self.data, frame) else {
                 continue;
             };
-            let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m.rot));
-            out[side].pelvis_t_sole =
+            let rot =
+                UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m.rot));
+            out.pelvis_t_sole =
                 Isometry3::from_parts(Translation3::new(m.trans.x, m.trans.y, m.trans.z), rot);
             for (j, &c) in self.leg_v_column[side].iter().enumerate() {
                 for r in 0..6 {
-                    out[side].jacobian_pelvis[(r, j)] = self.jacobian[(r, c)];
+                    out.jacobian_pelvis[(r, j)] = self.jacobian[(r, c)];
                 }
             }
         }

@@ -62,15 +62,21 @@ impl OrientationFilter {
         let [w, x, y, z] = imu.orientation_wxyz;
         let qn = (w * w + x * x + y * y + z * z).sqrt();
         let world_r_pelvis = if qn.is_finite() && (qn - 1.0).abs() < 0.1 {
-            let world_r_imu =
-                UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(w / qn, x / qn, y / qn, z / qn));
+            let world_r_imu = UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(
+                w / qn,
+                x / qn,
+                y / qn,
+                z / qn,
+            ));
             Some(world_r_imu * self.pelvis_r_imu.inverse())
         } else {
             None
         };
         let vec = |a: [f64; 3]| {
             let v = Vector3::from(a);
-            v.iter().all(|c| c.is_finite()).then(|| self.pelvis_r_imu * v)
+            v.iter()
+                .all(|c| c.is_finite())
+                .then(|| self.pelvis_r_imu * v)
         };
         ImuInPelvis {
             world_r_pelvis,
@@ -102,10 +108,7 @@ impl OrientationFilter {
             } else {
                 1.0
             };
-            self.world_r_pelvis = self
-                .world_r_pelvis
-                .try_slerp(&m, alpha, 1e-12)
-                .unwrap_or(m);
+            self.world_r_pelvis = self.world_r_pelvis.try_slerp(&m, alpha, 1e-12).unwrap_or(m);
         }
         self.world_r_pelvis.renormalize_fast();
         self.world_r_pelvis

@@ -110,11 +110,17 @@ impl EstimatorSettings {
             ("reinit_gap_s", self.reinit_gap_s),
             ("gravity_m_s2", self.gravity_m_s2),
             ("joint_position_noise_rad", self.joint_position_noise_rad),
-            ("joint_velocity_noise_rad_s", self.joint_velocity_noise_rad_s),
+            (
+                "joint_velocity_noise_rad_s",
+                self.joint_velocity_noise_rad_s,
+            ),
             ("joint_acceleration_noise", self.joint_acceleration_noise),
             ("accel_noise", self.accel_noise),
             ("accel_bias_initial_sigma", self.accel_bias_initial_sigma),
-            ("odometry_velocity_noise_m_s", self.odometry_velocity_noise_m_s),
+            (
+                "odometry_velocity_noise_m_s",
+                self.odometry_velocity_noise_m_s,
+            ),
             ("odometry_position_noise_m", self.odometry_position_noise_m),
             ("contact_on_n", self.contact_on_n),
         ];
@@ -128,9 +134,15 @@ impl EstimatorSettings {
             }
         }
         let non_negative: [(&'static str, f64); 4] = [
-            ("orientation_correction_rate_hz", self.orientation_correction_rate_hz),
+            (
+                "orientation_correction_rate_hz",
+                self.orientation_correction_rate_hz,
+            ),
             ("accel_bias_walk", self.accel_bias_walk),
-            ("anchor_max_foot_rate_rad_s", self.anchor_max_foot_rate_rad_s),
+            (
+                "anchor_max_foot_rate_rad_s",
+                self.anchor_max_foot_rate_rad_s,
+            ),
             ("contact_off_n", self.contact_off_n),
         ];
         for (field, value) in non_negative {
@@ -156,7 +168,12 @@ impl EstimatorSettings {
                 why: "must be at least max_gap_s",
             });
         }
-        let n = self.imu_in_pelvis_wxyz.iter().map(|c| c * c).sum::<f64>().sqrt();
+        let n = self
+            .imu_in_pelvis_wxyz
+            .iter()
+            .map(|c| c * c)
+            .sum::<f64>()
+            .sqrt();
         if !(n.is_finite() && (n - 1.0).abs() < 1e-6) {
             return Err(SettingsError::Range {
                 field: "imu_in_pelvis_wxyz",

@@ -8,6 +8,8 @@ use support::*;
 
 const WEIGHT: [f64; 2] = [900.0, 890.0];
 
+type Spoiler = Box<dyn Fn(&mut Message)>;
+
 struct Rig {
     robot: SwayRobot,
     est: Estimator<LegChain>,
@@ -26,7 +28,13 @@ impl Rig {
     }
     fn message(&mut self, utime: i64) -> (Message, Truth) {
         let truth = self.robot.truth(utime);
-        let msg = sense(&truth, self.robot.accel_world(utime as f64 * 1e-6), &SensorNoise::typical(), &mut self.rng, WEIGHT);
+        let msg = sense(
+            &truth,
+            self.robot.accel_world(utime as f64 * 1e-6),
+            &SensorNoise::typical(),
+            &mut self.rng,
+            WEIGHT,
+        );
         (msg, truth)
     }
     /// Run `n` good ticks; returns the faults of the last one.
@@ -50,7 +58,9 @@ impl Rig {
 }
 
 fn assert_finite(out: &RobotStateEstimate) {
-    let v = out.pelvis_position_world.iter()
+    let v = out
+        .pelvis_position_world
+        .iter()
         .chain(out.pelvis_linear_velocity_world.iter())
         .chain(out.pelvis_angular_velocity_world.iter())
         .chain(out.pelvis_orientation_world.coords.iter())
@@ -69,22 +79,37 @@ fn assert_recovers(rig: &mut Rig) {
     let (out, st) = rig.est.step(&msg.view());
     rig.k += 1;
     assert_eq!(st.faults, 0);
-    assert!((out.pelvis_linear_velocity_world - truth.v_world).norm() < 0.05, "velocity recovered");
+    assert!(
+        (out.pelvis_linear_velocity_world - truth.v_world).norm() < 0.05,
+        "velocity recovered"
+    );
     assert!(out.pelvis_orientation_world.angle_to(&truth.world_r_pelvis) < 0.5f64.to_radians());
     assert!((out.pelvis_position_world.z - truth.p_world.z).abs() < 0.01);
 }
 
 #[test]
 fn nan_in_each_input_is_flagged_and_ignored() {
-    let spoilers: Vec<(&str, Box<dyn Fn(&mut Message)>)> = vec![
+    let spoilers: Vec<(&str, Spoiler)> = vec![
         ("joint position", Box::new(|m| m.q[20] = f64::NAN)),
         ("joint velocity", Box::new(|m| m.qd[27] = f64::INFINITY)),
         ("joint effort", Box::new(|m| m.tau[3] = f64::NAN)),
         ("foot force", Box::new(|m| m.wrench[0].force[2] = f64::NAN)),
-        ("foot torque", Box::new(|m| m.wrench[1].torque[1] = f64::NEG_INFINITY)),
-        ("imu orientation", Box::new(|m| m.imu.orientation_wxyz[2] = f64::NAN)),
-        ("imu gyro", Box::new(|m| m.imu.angular_velocity_imu[0] = f64::NAN)),
-        ("imu accel", Box::new(|m| m.imu.linear_acceleration_imu[2] = f64::NAN)),
+        (
+            "foot torque",
+            Box::new(|m| m.wrench[1].torque[1] = f64::NEG_INFINITY),
+        ),
+        (
+            "imu orientation",
+            Box::new(|m| m.imu.orientation_wxyz[2] = f64::NAN),
+        ),
+        (
+            "imu gyro",
+            Box::new(|m| m.imu.angular_velocity_imu[0] = f64::NAN),
+        ),
+        (
+            "imu accel",
+            Box::new(|m| m.imu.linear_acceleration_imu[2] = f64::NAN),
+        ),
     ];
     for (what, spoil) in spoilers {
         let mut rig = Rig::new();
@@ -98,24 +123,36 @@ fn nan_in_each_input_is_flagged_and_ignored() {
         }
         assert_recovers(&mut rig);
         let (msg, _) = rig.message(rig.k * 1000);
-        assert!(rig.est.step(&msg.view()).1.rejected >= 20, "{what}: counted");
+        assert!(
+            rig.est.step(&msg.view()).1.rejected >= 20,
+            "{what}: counted"
+        );
     }
 }
 
 #[test]
 fn missing_or_short_arrays_are_flagged() {
-    let spoilers: Vec<(&str, Box<dyn Fn(&mut Message)>)> = vec![
-        ("all joints empty", Box::new(|m| {
-            m.names.clear();
-            m.q.clear();
-            m.qd.clear();
-            m.tau.clear();
-        })),
+    let spoilers: Vec<(&str, Spoiler)> = vec![
+        (
+            "all joints empty",
+            Box::new(|m| {
+                m.names.clear();
+                m.q.clear();
+                m.qd.clear();
+                m.tau.clear();
+            }),
+        ),
         ("positions short", Box::new(|m| m.q.truncate(12))),
         ("velocities empty", Box::new(|m| m.qd.clear())),
         ("efforts empty", Box::new(|m| m.tau.clear())),
-        ("a joint name unknown", Box::new(|m| m.names[21] = "l_leg_knee".into())),
-        ("imu zero quaternion", Box::new(|m| m.imu.orientation_wxyz = [0.0; 4])),
+        (
+            "a joint name unknown",
+            Box::new(|m| m.names[21] = "l_leg_knee".into()),
+        ),
+        (
+            "imu zero quaternion",
+            Box::new(|m| m.imu.orientation_wxyz = [0.0; 4]),
+        ),
     ];
     for (what, spoil) in spoilers {
         let mut rig = Rig::new();
@@ -140,14 +177,20 @@ fn velocities_missing_for_a_while_still_track() {
         assert_finite(&out);
     }
     let (msg, truth) = rig.message(rig.k * 1000);
-    let (out, _) = rig.est.step(&{
-        let mut m = msg.clone();
-        m.qd.clear();
-        m
-    }.view());
+    let (out, _) = rig.est.step(
+        &{
+            let mut m = msg.clone();
+            m.qd.clear();
+            m
+        }
+        .view(),
+    );
     assert!((out.pelvis_linear_velocity_world - truth.v_world).norm() < 0.05);
     for i in 18..30 {
-        assert!((out.joint_velocity[i] - truth.qd[i]).abs() < 0.2, "joint {i}");
+        assert!(
+            (out.joint_velocity[i] - truth.qd[i]).abs() < 0.2,
+            "joint {i}"
+        );
     }
 }
 
@@ -165,7 +208,10 @@ fn permuted_joint_names_are_mapped_not_flagged() {
     let (out, st) = rig.est.step(&m.view());
     assert_eq!(st.faults, 0);
     for i in 0..30 {
-        assert!((out.joint_position[i] - truth.q[i]).abs() < 1e-3, "joint {i} in URDF order");
+        assert!(
+            (out.joint_position[i] - truth.q[i]).abs() < 1e-3,
+            "joint {i} in URDF order"
+        );
         assert_eq!(out.joint_effort[i], i as f64);
     }
 }
@@ -180,7 +226,10 @@ fn time_going_backwards_reinitialises() {
     assert_eq!(f, faults::TIME_BACKWARDS | faults::REINITIALISED);
     assert_finite(&out);
     let truth = rig.robot.truth((rig.k - 1) * 1000);
-    assert!((out.pelvis_position_world.z - truth.p_world.z).abs() < 2e-3, "z from kinematics");
+    assert!(
+        (out.pelvis_position_world.z - truth.p_world.z).abs() < 2e-3,
+        "z from kinematics"
+    );
     assert!(out.pelvis_orientation_world.angle_to(&truth.world_r_pelvis) < 0.5f64.to_radians());
     assert_recovers(&mut rig);
 }
@@ -212,7 +261,10 @@ fn a_restarted_process_initialises_from_kinematics_mid_session() {
     assert_eq!(f, faults::REINITIALISED);
     let truth = rig.robot.truth((rig.k - 1) * 1000);
     assert!((out.pelvis_position_world.z - truth.p_world.z).abs() < 2e-3);
-    assert!((out.pelvis_linear_velocity_world - truth.v_world).norm() < 0.05, "velocity from the legs at once");
+    assert!(
+        (out.pelvis_linear_velocity_world - truth.v_world).norm() < 0.05,
+        "velocity from the legs at once"
+    );
     assert_recovers(&mut rig);
 }
 
@@ -236,14 +288,24 @@ fn garbage_never_panics() {
     // Random lengths, random non-finite values, random time.
     let mut rig = Rig::new();
     let mut rng = Noise::new(99);
-    let specials = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e308, -1e308, 0.0];
+    let specials = [
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        1e308,
+        -1e308,
+        0.0,
+    ];
     for i in 0..3000 {
         let (mut m, _) = rig.message(rig.k * 1000);
         rig.k += 1;
         let pick = |rng: &mut Noise, n: usize| ((rng.gauss(1.0).abs() * 1e6) as usize) % n;
         match pick(&mut rng, 6) {
             0 => m.q.truncate(pick(&mut rng, 31)),
-            1 => { let j = pick(&mut rng, 30); m.qd[j] = specials[pick(&mut rng, 6)]; }
+            1 => {
+                let j = pick(&mut rng, 30);
+                m.qd[j] = specials[pick(&mut rng, 6)];
+            }
             2 => m.imu.orientation_wxyz[pick(&mut rng, 4)] = specials[pick(&mut rng, 6)],
             3 => m.wrench[pick(&mut rng, 2)].force[pick(&mut rng, 3)] = specials[pick(&mut rng, 6)],
             4 => m.utime = (rng.gauss(1.0) * 1e7) as i64,

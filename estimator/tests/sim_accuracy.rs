@@ -35,13 +35,20 @@ impl Drop for Guard {
 
 fn sim_binary() -> PathBuf {
     let exe = std::env::current_exe().expect("test executable path");
-    let dir = exe.parent().and_then(|d| d.parent()).expect("target/<profile>");
+    let dir = exe
+        .parent()
+        .and_then(|d| d.parent())
+        .expect("target/<profile>");
     let p = dir.join("sim");
     assert!(
         p.exists(),
         "the sim binary is missing at {}: build it first with `cargo build {}-p sim --bins`",
         p.display(),
-        if dir.ends_with("release") { "--release " } else { "" }
+        if dir.ends_with("release") {
+            "--release "
+        } else {
+            ""
+        }
     );
     p
 }
@@ -66,7 +73,10 @@ fn posture(t: f64, stand: &[f64; 30]) -> [f64; 30] {
                 ("leg_hpy", -0.5 * bob),
                 ("leg_aky", -0.5 * bob),
             ] {
-                let k = NAMES.iter().position(|n| *n == format!("{side}_{name}")).unwrap();
+                let k = NAMES
+                    .iter()
+                    .position(|n| *n == format!("{side}_{name}"))
+                    .unwrap();
                 q[k] += d;
             }
         }
@@ -129,12 +139,23 @@ fn accuracy_against_sim_truth_with_default_noise() {
         stand[k] = start_joints.get(*n).copied().unwrap_or(0.0);
     }
 
-    let mut lcm = Lcm::new(Some(URL)).expect("LCM on the test URL (is the route 239.255.0.0/16 dev lo installed?)");
-    let (_s1, est_rx) = lcm.subscribe_channel::<robot_state_t>("EST_ROBOT_STATE", Delivery::Queue(1 << 16)).unwrap();
-    let (_s2, truth_rx) = lcm.subscribe_channel::<sim_truth_t>("SIM_TRUTH", Delivery::Queue(1 << 16)).unwrap();
-    let (_s3, atlas_rx) = lcm.subscribe_channel::<atlas_state_t>("ATLAS_STATE", Delivery::Queue(1 << 16)).unwrap();
-    let (_s4, status_rx) = lcm.subscribe_channel::<estimator_status_t>("ESTIMATOR_STATUS", Delivery::Queue(1 << 16)).unwrap();
-    let (_s5, proc_rx) = lcm.subscribe_channel::<process_status_t>("PROCESS_STATUS", Delivery::Queue(1024)).unwrap();
+    let mut lcm = Lcm::new(Some(URL))
+        .expect("LCM on the test URL (is the route 239.255.0.0/16 dev lo installed?)");
+    let (_s1, est_rx) = lcm
+        .subscribe_channel::<robot_state_t>("EST_ROBOT_STATE", Delivery::Queue(1 << 16))
+        .unwrap();
+    let (_s2, truth_rx) = lcm
+        .subscribe_channel::<sim_truth_t>("SIM_TRUTH", Delivery::Queue(1 << 16))
+        .unwrap();
+    let (_s3, atlas_rx) = lcm
+        .subscribe_channel::<atlas_state_t>("ATLAS_STATE", Delivery::Queue(1 << 16))
+        .unwrap();
+    let (_s4, status_rx) = lcm
+        .subscribe_channel::<estimator_status_t>("ESTIMATOR_STATUS", Delivery::Queue(1 << 16))
+        .unwrap();
+    let (_s5, proc_rx) = lcm
+        .subscribe_channel::<process_status_t>("PROCESS_STATUS", Delivery::Queue(1024))
+        .unwrap();
 
     let _est = Guard(
         "estimator",
@@ -147,7 +168,17 @@ fn accuracy_against_sim_truth_with_default_noise() {
     let mut sim = Guard(
         "sim",
         Command::new(sim_binary())
-            .args(["--lcm-url", URL, "--scenario", "flat", "--lockstep", "--max-time", &END_S.to_string(), "--startup-timeout", "60"])
+            .args([
+                "--lcm-url",
+                URL,
+                "--scenario",
+                "flat",
+                "--lockstep",
+                "--max-time",
+                &END_S.to_string(),
+                "--startup-timeout",
+                "60",
+            ])
             .stdout(Stdio::null())
             .spawn()
             .expect("spawn sim"),
@@ -164,7 +195,10 @@ fn accuracy_against_sim_truth_with_default_noise() {
     let mut proc_seen = 0usize;
     let deadline = Instant::now() + Duration::from_secs(900);
     loop {
-        assert!(Instant::now() < deadline, "multi-process run did not finish in 900 s");
+        assert!(
+            Instant::now() < deadline,
+            "multi-process run did not finish in 900 s"
+        );
         lcm.handle_timeout(Duration::from_millis(5)).unwrap();
         while let Ok(r) = atlas_rx.try_recv() {
             latest_atlas = latest_atlas.max(r.msg.utime);
@@ -175,7 +209,8 @@ fn accuracy_against_sim_truth_with_default_noise() {
         while let Ok(r) = status_rx.try_recv() {
             statuses += 1;
             if r.msg.utime > 0 {
-                status_faults |= r.msg.faults & !lcmtypes::foothold::estimator_status_t::FAULT_REINITIALISED;
+                status_faults |=
+                    r.msg.faults & !lcmtypes::foothold::estimator_status_t::FAULT_REINITIALISED;
             }
             if r.msg.in_contact == [true, true] {
                 in_contact_ticks += 1;
@@ -218,8 +253,16 @@ fn accuracy_against_sim_truth_with_default_noise() {
             pairs.push((e, t));
         }
     }
-    assert!(pairs.len() as f64 > 0.9 * END_S * 1000.0, "only {} estimate/truth pairs of {} estimates", pairs.len(), est.len());
-    assert!(!pairs.iter().any(|(_, t)| t.fallen), "the robot fell: the PD helper failed, not the estimator");
+    assert!(
+        pairs.len() as f64 > 0.9 * END_S * 1000.0,
+        "only {} estimate/truth pairs of {} estimates",
+        pairs.len(),
+        est.len()
+    );
+    assert!(
+        !pairs.iter().any(|(_, t)| t.fallen),
+        "the robot fell: the PD helper failed, not the estimator"
+    );
 
     let (mut sv, mut n) = (0.0, 0.0);
     let mut ori_max = 0.0f64;
@@ -232,7 +275,8 @@ fn accuracy_against_sim_truth_with_default_noise() {
         if time < SETTLE_S {
             continue;
         }
-        let dv = (v3(&e.twist.linear_velocity) - v3(&t.pelvis_twist.linear_velocity)).norm_squared();
+        let dv =
+            (v3(&e.twist.linear_velocity) - v3(&t.pelvis_twist.linear_velocity)).norm_squared();
         sv += dv;
         n += 1.0;
         if time < STAND_S {
@@ -247,7 +291,11 @@ fn accuracy_against_sim_truth_with_default_noise() {
             n_sway += 1.0;
             sway_speed_max = sway_speed_max.max(v3(&t.pelvis_twist.linear_velocity).norm());
         }
-        ori_max = ori_max.max(quat(&e.pose.rotation).angle_to(&quat(&t.pelvis_pose.rotation)).to_degrees());
+        ori_max = ori_max.max(
+            quat(&e.pose.rotation)
+                .angle_to(&quat(&t.pelvis_pose.rotation))
+                .to_degrees(),
+        );
     }
     let rms = (sv / n).sqrt();
     eprintln!(
@@ -263,7 +311,10 @@ fn accuracy_against_sim_truth_with_default_noise() {
         drift_max,
         STAND_S - SETTLE_S
     );
-    assert!(sway_speed_max > 0.05, "the sway must actually move the pelvis ({sway_speed_max} m/s)");
+    assert!(
+        sway_speed_max > 0.05,
+        "the sway must actually move the pelvis ({sway_speed_max} m/s)"
+    );
     assert!(rms < 0.02, "pelvis velocity rms error {rms} m/s");
     assert!(ori_max < 0.5, "orientation error {ori_max} deg");
     assert!(drift_max < 0.01, "standing drift {drift_max} m");

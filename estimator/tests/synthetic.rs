@@ -3,7 +3,9 @@
 
 mod support;
 
-use estimator::{faults, Estimator, EstimatorSettings, LegKinematics, ModelKinematics, SoleKinematics};
+use estimator::{
+    faults, Estimator, EstimatorSettings, LegKinematics, ModelKinematics, SoleKinematics,
+};
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 use support::*;
 
@@ -11,12 +13,21 @@ use support::*;
 /// (shared/reference/pinocchio_atlas_vectors.json), so "truth" below is Atlas.
 #[test]
 fn leg_chain_matches_pinocchio_reference() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/reference/pinocchio_atlas_vectors.json");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../shared/reference/pinocchio_atlas_vectors.json"
+    );
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("read {path}: {e}"));
     let doc: serde_json::Value = serde_json::from_str(&text).expect("reference json");
     let vectors = doc["vectors"].as_array().expect("vectors");
     assert!(!vectors.is_empty());
-    let f = |v: &serde_json::Value| -> Vec<f64> { v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect() };
+    let f = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
     for vec in vectors {
         let q = f(&vec["q"]);
         let base = Isometry3::from_parts(
@@ -31,21 +42,38 @@ fn leg_chain_matches_pinocchio_reference() {
             let want_p = Vector3::from_column_slice(&f(&vec["feet"][name]["translation"]));
             let r = f(&vec["feet"][name]["rotation_rowmajor"]);
             let want_r = Matrix3::from_row_slice(&r);
-            assert!((foot.translation.vector - want_p).norm() < 1e-9, "{name} position");
-            assert!((foot.rotation.to_rotation_matrix().into_inner() - want_r).norm() < 1e-9, "{name} rotation");
+            assert!(
+                (foot.translation.vector - want_p).norm() < 1e-9,
+                "{name} position"
+            );
+            assert!(
+                (foot.rotation.to_rotation_matrix().into_inner() - want_r).norm() < 1e-9,
+                "{name} rotation"
+            );
             // Jacobian: the angular rows for the leg joints are the joint axes
             // in world; the linear rows (about the ankle) follow.
             let jac = f(&vec["feet"][name]["jacobian_local_world_aligned_rowmajor_6xnv"]);
             let rb = base.rotation.to_rotation_matrix().into_inner();
-            let ankle_offset_pelvis = s.pelvis_t_sole.rotation * Vector3::new(0.0, 0.0, -SOLE_Z_IN_FOOT);
+            let ankle_offset_pelvis =
+                s.pelvis_t_sole.rotation * Vector3::new(0.0, 0.0, -SOLE_Z_IN_FOOT);
             for j in 0..6 {
                 let col = 6 + 18 + 6 * side + j;
                 let w = rb * s.jacobian_pelvis.fixed_view::<3, 1>(3, j).into_owned();
                 let v_sole = s.jacobian_pelvis.fixed_view::<3, 1>(0, j).into_owned();
-                let v_ankle = rb * (v_sole + s.jacobian_pelvis.fixed_view::<3, 1>(3, j).cross(&ankle_offset_pelvis));
+                let v_ankle = rb
+                    * (v_sole
+                        + s.jacobian_pelvis
+                            .fixed_view::<3, 1>(3, j)
+                            .cross(&ankle_offset_pelvis));
                 for k in 0..3 {
-                    assert!((jac[k * 36 + col] - v_ankle[k]).abs() < 1e-9, "{name} J lin {j}");
-                    assert!((jac[(3 + k) * 36 + col] - w[k]).abs() < 1e-9, "{name} J ang {j}");
+                    assert!(
+                        (jac[k * 36 + col] - v_ankle[k]).abs() < 1e-9,
+                        "{name} J lin {j}"
+                    );
+                    assert!(
+                        (jac[(3 + k) * 36 + col] - w[k]).abs() < 1e-9,
+                        "{name} J ang {j}"
+                    );
                 }
             }
         }
@@ -65,12 +93,23 @@ fn model_kinematics_match_the_independent_chain() {
             *v = rng.gauss(0.6);
         }
         mk.soles(&q, &mut out);
-        for side in 0..2 {
+        for (side, got) in out.iter().enumerate() {
             let want = LegChain::sole(side, &q);
-            let got = &out[side];
-            assert!((got.pelvis_t_sole.translation.vector - want.pelvis_t_sole.translation.vector).norm() < 1e-12);
-            assert!(got.pelvis_t_sole.rotation.angle_to(&want.pelvis_t_sole.rotation) < 1e-9);
-            assert!((got.jacobian_pelvis - want.jacobian_pelvis).norm() < 1e-12, "jacobian {side}");
+            assert!(
+                (got.pelvis_t_sole.translation.vector - want.pelvis_t_sole.translation.vector)
+                    .norm()
+                    < 1e-12
+            );
+            assert!(
+                got.pelvis_t_sole
+                    .rotation
+                    .angle_to(&want.pelvis_t_sole.rotation)
+                    < 1e-9
+            );
+            assert!(
+                (got.jacobian_pelvis - want.jacobian_pelvis).norm() < 1e-12,
+                "jacobian {side}"
+            );
         }
     }
 }
@@ -90,7 +129,13 @@ fn run(robot: &mut SwayRobot, seconds: f64, noise: SensorNoise, seed: u64) -> Er
     run_with(LegChain, robot, seconds, noise, seed)
 }
 
-fn run_with<K: LegKinematics>(kin: K, robot: &mut SwayRobot, seconds: f64, noise: SensorNoise, seed: u64) -> Errors {
+fn run_with<K: LegKinematics>(
+    kin: K,
+    robot: &mut SwayRobot,
+    seconds: f64,
+    noise: SensorNoise,
+    seed: u64,
+) -> Errors {
     let mut est = Estimator::new(EstimatorSettings::default(), kin, joint_names()).unwrap();
     let mut rng = Noise::new(seed);
     let n = (seconds * 1000.0) as i64;
@@ -100,9 +145,18 @@ fn run_with<K: LegKinematics>(kin: K, robot: &mut SwayRobot, seconds: f64, noise
     for k in 0..=n {
         let utime = k * 1000;
         let truth = robot.truth(utime);
-        let msg = sense(&truth, robot.accel_world(utime as f64 * 1e-6), &noise, &mut rng, [900.0, 890.0]);
+        let msg = sense(
+            &truth,
+            robot.accel_world(utime as f64 * 1e-6),
+            &noise,
+            &mut rng,
+            [900.0, 890.0],
+        );
         let (out, status) = est.step(&msg.view());
-        assert_eq!(out.utime, utime, "the estimate answers the message it came from");
+        assert_eq!(
+            out.utime, utime,
+            "the estimate answers the message it came from"
+        );
         if k == 0 {
             assert_eq!(status.faults, faults::REINITIALISED);
         } else {
@@ -119,7 +173,11 @@ fn run_with<K: LegKinematics>(kin: K, robot: &mut SwayRobot, seconds: f64, noise
             sj += (out.joint_velocity[i] - truth.qd[i]).powi(2) / 12.0;
             sjr += (msg.qd[i] - truth.qd[i]).powi(2) / 12.0;
         }
-        ori_max = ori_max.max(out.pelvis_orientation_world.angle_to(&truth.world_r_pelvis).to_degrees());
+        ori_max = ori_max.max(
+            out.pelvis_orientation_world
+                .angle_to(&truth.world_r_pelvis)
+                .to_degrees(),
+        );
         // Initialisation puts the soles on z = 0 at the configured x, y; compare displacements.
         let d_est = out.pelvis_position_world - Vector3::new(0.0, 0.0, 0.0);
         let d_true = truth.p_world - Vector3::new(p_offset.x, p_offset.y, 0.0);
@@ -139,8 +197,16 @@ fn run_with<K: LegKinematics>(kin: K, robot: &mut SwayRobot, seconds: f64, noise
 fn noiseless_sway_is_tracked_exactly() {
     let mut robot = SwayRobot::new();
     let e = run(&mut robot, 3.0, SensorNoise::none(), 1);
-    assert!(e.velocity_rms_m_s < 2e-3, "velocity rms {}", e.velocity_rms_m_s);
-    assert!(e.orientation_max_deg < 0.01, "orientation {}", e.orientation_max_deg);
+    assert!(
+        e.velocity_rms_m_s < 2e-3,
+        "velocity rms {}",
+        e.velocity_rms_m_s
+    );
+    assert!(
+        e.orientation_max_deg < 0.01,
+        "orientation {}",
+        e.orientation_max_deg
+    );
     assert!(e.position_max_m < 1e-3, "position {}", e.position_max_m);
 }
 
@@ -151,11 +217,23 @@ fn noisy_sway_meets_the_issue_accuracy() {
     eprintln!(
         "sway, typical noise: v rms {:.4} m/s, orientation max {:.3} deg, position max {:.4} m, \
          omega rms {:.4} rad/s, leg qd rms {:.4} rad/s (raw {:.4})",
-        e.velocity_rms_m_s, e.orientation_max_deg, e.position_max_m, e.omega_rms_rad_s,
-        e.joint_velocity_rms_rad_s, e.raw_joint_velocity_rms_rad_s
+        e.velocity_rms_m_s,
+        e.orientation_max_deg,
+        e.position_max_m,
+        e.omega_rms_rad_s,
+        e.joint_velocity_rms_rad_s,
+        e.raw_joint_velocity_rms_rad_s
     );
-    assert!(e.velocity_rms_m_s < 0.02, "velocity rms {}", e.velocity_rms_m_s);
-    assert!(e.orientation_max_deg < 0.5, "orientation {}", e.orientation_max_deg);
+    assert!(
+        e.velocity_rms_m_s < 0.02,
+        "velocity rms {}",
+        e.velocity_rms_m_s
+    );
+    assert!(
+        e.orientation_max_deg < 0.5,
+        "orientation {}",
+        e.orientation_max_deg
+    );
     assert!(e.position_max_m < 0.01, "position {}", e.position_max_m);
     assert!(
         e.joint_velocity_rms_rad_s < e.raw_joint_velocity_rms_rad_s,
@@ -173,15 +251,32 @@ fn standing_still_drifts_less_than_a_centimetre_in_10_s() {
     let mut still = robot;
     still.period_s = 1e9;
     let e = run(&mut still, 10.0, SensorNoise::typical(), 11);
-    eprintln!("standing: position max {:.5} m, v rms {:.4}", e.position_max_m, e.velocity_rms_m_s);
+    eprintln!(
+        "standing: position max {:.5} m, v rms {:.4}",
+        e.position_max_m, e.velocity_rms_m_s
+    );
     assert!(e.position_max_m < 0.01, "drift {}", e.position_max_m);
 }
 
 #[test]
 fn noisy_sway_through_the_model_crate() {
     let mut robot = SwayRobot::new();
-    let e = run_with(ModelKinematics::atlas().unwrap(), &mut robot, 5.0, SensorNoise::typical(), 8);
-    assert!(e.velocity_rms_m_s < 0.02, "velocity rms {}", e.velocity_rms_m_s);
-    assert!(e.orientation_max_deg < 0.5, "orientation {}", e.orientation_max_deg);
+    let e = run_with(
+        ModelKinematics::atlas().unwrap(),
+        &mut robot,
+        5.0,
+        SensorNoise::typical(),
+        8,
+    );
+    assert!(
+        e.velocity_rms_m_s < 0.02,
+        "velocity rms {}",
+        e.velocity_rms_m_s
+    );
+    assert!(
+        e.orientation_max_deg < 0.5,
+        "orientation {}",
+        e.orientation_max_deg
+    );
     assert!(e.position_max_m < 0.01, "position {}", e.position_max_m);
 }

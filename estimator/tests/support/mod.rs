@@ -7,11 +7,36 @@ use estimator::{ImuSample, LegKinematics, SoleKinematics, Wrench, NUM_JOINTS};
 use nalgebra::{Isometry3, Matrix6, Translation3, UnitQuaternion, Vector3};
 
 pub const JOINT_NAMES: [&str; NUM_JOINTS] = [
-    "back_bkz", "back_bky", "back_bkx", "l_arm_shz", "l_arm_shx", "l_arm_ely", "l_arm_elx",
-    "l_arm_wry", "l_arm_wrx", "l_arm_wry2", "neck_ry", "r_arm_shz", "r_arm_shx", "r_arm_ely",
-    "r_arm_elx", "r_arm_wry", "r_arm_wrx", "r_arm_wry2", "l_leg_hpz", "l_leg_hpx", "l_leg_hpy",
-    "l_leg_kny", "l_leg_aky", "l_leg_akx", "r_leg_hpz", "r_leg_hpx", "r_leg_hpy", "r_leg_kny",
-    "r_leg_aky", "r_leg_akx",
+    "back_bkz",
+    "back_bky",
+    "back_bkx",
+    "l_arm_shz",
+    "l_arm_shx",
+    "l_arm_ely",
+    "l_arm_elx",
+    "l_arm_wry",
+    "l_arm_wrx",
+    "l_arm_wry2",
+    "neck_ry",
+    "r_arm_shz",
+    "r_arm_shx",
+    "r_arm_ely",
+    "r_arm_elx",
+    "r_arm_wry",
+    "r_arm_wrx",
+    "r_arm_wry2",
+    "l_leg_hpz",
+    "l_leg_hpx",
+    "l_leg_hpy",
+    "l_leg_kny",
+    "l_leg_aky",
+    "l_leg_akx",
+    "r_leg_hpz",
+    "r_leg_hpx",
+    "r_leg_hpy",
+    "r_leg_kny",
+    "r_leg_aky",
+    "r_leg_akx",
 ];
 
 pub fn joint_names() -> [String; NUM_JOINTS] {
@@ -23,12 +48,12 @@ pub const SOLE_Z_IN_FOOT: f64 = -0.074119;
 /// Atlas leg chain: per joint (origin in parent, axis), hip to ankle; all
 /// URDF origins have rpy = 0. Left leg; the right mirrors y.
 const LEFT_LEG: [([f64; 3], [f64; 3]); 6] = [
-    ([0.0, 0.089, 0.0], [0.0, 0.0, 1.0]),     // hpz
-    ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]),       // hpx
+    ([0.0, 0.089, 0.0], [0.0, 0.0, 1.0]),      // hpz
+    ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]),        // hpx
     ([0.05, 0.0225, -0.066], [0.0, 1.0, 0.0]), // hpy
-    ([-0.05, 0.0, -0.374], [0.0, 1.0, 0.0]),  // kny
-    ([0.0, 0.0, -0.422], [0.0, 1.0, 0.0]),    // aky
-    ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]),       // akx
+    ([-0.05, 0.0, -0.374], [0.0, 1.0, 0.0]),   // kny
+    ([0.0, 0.0, -0.422], [0.0, 1.0, 0.0]),     // aky
+    ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]),        // akx
 ];
 
 /// Leg FK written directly from the URDF numbers, independent of `model`.
@@ -115,10 +140,24 @@ pub struct SensorNoise {
 
 impl SensorNoise {
     pub fn none() -> Self {
-        Self { q_rad: 0.0, qd_rad_s: 0.0, gyro_rad_s: 0.0, accel_m_s2: 0.0, orientation_rad: 0.0, force_n: 0.0 }
+        Self {
+            q_rad: 0.0,
+            qd_rad_s: 0.0,
+            gyro_rad_s: 0.0,
+            accel_m_s2: 0.0,
+            orientation_rad: 0.0,
+            force_n: 0.0,
+        }
     }
     pub fn typical() -> Self {
-        Self { q_rad: 1e-4, qd_rad_s: 0.02, gyro_rad_s: 0.005, accel_m_s2: 0.05, orientation_rad: 0.002, force_n: 5.0 }
+        Self {
+            q_rad: 1e-4,
+            qd_rad_s: 0.02,
+            gyro_rad_s: 0.005,
+            accel_m_s2: 0.05,
+            orientation_rad: 0.002,
+            force_n: 5.0,
+        }
     }
 }
 
@@ -193,7 +232,11 @@ impl SwayRobot {
         let height = -sole.pelvis_t_sole.translation.z;
         let feet_world = [0, 1].map(|side| {
             let s = LegChain::sole(side, &q);
-            Isometry3::translation(s.pelvis_t_sole.translation.x, s.pelvis_t_sole.translation.y, 0.0)
+            Isometry3::translation(
+                s.pelvis_t_sole.translation.x,
+                s.pelvis_t_sole.translation.y,
+                0.0,
+            )
         });
         Self {
             amplitude_y_m: 0.05,
@@ -238,7 +281,11 @@ impl SwayRobot {
                 if err.norm() < 1e-13 {
                     break;
                 }
-                let dq = s.jacobian_pelvis.lu().solve(&err).expect("leg IK: singular");
+                let dq = s
+                    .jacobian_pelvis
+                    .lu()
+                    .solve(&err)
+                    .expect("leg IK: singular");
                 for j in 0..6 {
                     q[base + j] += dq[j];
                 }
@@ -264,7 +311,15 @@ impl SwayRobot {
         }
         let v_world = (pp.translation.vector - pm.translation.vector) / (2.0 * h);
         let omega_world = (pp.rotation * pm.rotation.inverse()).scaled_axis() / (2.0 * h);
-        Truth { utime, p_world: p0.translation.vector, v_world, world_r_pelvis: p0.rotation, omega_world, q, qd }
+        Truth {
+            utime,
+            p_world: p0.translation.vector,
+            v_world,
+            world_r_pelvis: p0.rotation,
+            omega_world,
+            q,
+            qd,
+        }
     }
 
     /// Pelvis acceleration in world at `t` by differences.
@@ -278,9 +333,19 @@ impl SwayRobot {
 
 /// Turn the truth into a noisy sensor message. Both feet carry half the weight,
 /// with the CoP at the sole origin (the ankle torque is zero).
-pub fn sense(truth: &Truth, accel_world: Vector3<f64>, noise: &SensorNoise, rng: &mut Noise, weight_n: [f64; 2]) -> Message {
+pub fn sense(
+    truth: &Truth,
+    accel_world: Vector3<f64>,
+    noise: &SensorNoise,
+    rng: &mut Noise,
+    weight_n: [f64; 2],
+) -> Message {
     let q = truth.q.iter().map(|v| v + rng.gauss(noise.q_rad)).collect();
-    let qd = truth.qd.iter().map(|v| v + rng.gauss(noise.qd_rad_s)).collect();
+    let qd = truth
+        .qd
+        .iter()
+        .map(|v| v + rng.gauss(noise.qd_rad_s))
+        .collect();
     let r = truth.world_r_pelvis;
     let omega_pelvis = r.inverse() * truth.omega_world;
     let f_pelvis = r.inverse() * (accel_world + Vector3::new(0.0, 0.0, 9.81));
@@ -292,8 +357,16 @@ pub fn sense(truth: &Truth, accel_world: Vector3<f64>, noise: &SensorNoise, rng:
     let qm = (r * dq).into_inner();
     let g = |v: f64, s: f64, rng: &mut Noise| v + rng.gauss(s);
     let wrench = [0, 1].map(|side| Wrench {
-        force: [g(0.0, noise.force_n, rng), g(0.0, noise.force_n, rng), g(weight_n[side], noise.force_n, rng)],
-        torque: [g(0.0, 0.1 * noise.force_n, rng), g(0.0, 0.1 * noise.force_n, rng), 0.0],
+        force: [
+            g(0.0, noise.force_n, rng),
+            g(0.0, noise.force_n, rng),
+            g(weight_n[side], noise.force_n, rng),
+        ],
+        torque: [
+            g(0.0, 0.1 * noise.force_n, rng),
+            g(0.0, 0.1 * noise.force_n, rng),
+            0.0,
+        ],
     });
     Message {
         utime: truth.utime,
