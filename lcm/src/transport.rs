@@ -21,6 +21,7 @@ use std::collections::HashMap;
 use std::ffi::{c_void, CString};
 use std::os::fd::{AsRawFd, RawFd};
 use std::ptr::NonNull;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -181,8 +182,11 @@ pub struct Lcm {
     url: String,
     fileno: RawFd,
     subs: HashMap<u64, SubEntry>,
-    next_id: u64,
 }
+
+/// Subscription ids are unique in the process, so a `Subscription` of one
+/// `Lcm` can never name another's.
+static NEXT_SUBSCRIPTION_ID: AtomicU64 = AtomicU64::new(1);
 
 // SAFETY: see the module docs. The `*mut SubState` are owned boxes whose
 // sinks are `Send`; they are only touched by `handle*` and `unsubscribe`,
@@ -238,7 +242,6 @@ impl Lcm {
             url,
             fileno,
             subs: HashMap::new(),
-            next_id: 1,
         })
     }
 
@@ -344,7 +347,8 @@ impl Lcm {
 
     /// Sets liblcm's queue limit for one subscription (messages received but
     /// not yet dispatched by `handle`; default 30, 0 = unbounded). When the
-    /// limit is hit liblcm drops the *newest* message.
+    /// limit is hit liblcm drops the *newest* message, so a keep-latest
+    /// subscription (unbounded by default) should not be limited.
     pub fn set_queue_capacity(&mut self, sub: &Subscription, capacity: usize) -> Result<()> {
         let entry = self
             .subs
@@ -405,8 +409,7 @@ impl Lcm {
             // SAFETY: the subscription just created.
             unsafe { ffi::lcm_subscription_set_queue_capacity(c_sub.as_ptr(), 0) };
         }
-        let id = self.next_id;
-        self.next_id += 1;
+        let id = NEXT_SUBSCRIPTION_ID.fetch_add(1, Ordering::Relaxed);
         self.subs.insert(id, SubEntry { c_sub, state });
         Ok(Subscription {
             id,

@@ -543,3 +543,18 @@ fn file_provider_write_mode_makes_a_log() {
         .collect();
     assert_eq!(states, (0..3).map(robot_state).collect::<Vec<_>>());
 }
+
+#[test]
+fn a_subscription_of_one_lcm_cannot_remove_anothers() {
+    let mut a = Lcm::new(Some("memq://")).unwrap();
+    let mut b = Lcm::new(Some("memq://")).unwrap();
+    let sub_a = a.subscribe_raw("X", |_, _| {}).unwrap();
+    let sub_b = b.subscribe_raw("X", |_, _| {}).unwrap();
+    assert!(matches!(
+        b.unsubscribe(&sub_a),
+        Err(Error::UnknownSubscription(_))
+    ));
+    b.publish_raw("X", b"1").unwrap();
+    b.handle_pending().unwrap();
+    assert_eq!(sub_b.stats().received, 1);
+}
