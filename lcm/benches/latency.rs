@@ -6,10 +6,12 @@
 //! - `lcm-handler`: liblcm udpm, typed `robot_state_t` (30 joints) handler on
 //!   a `ReceiveThread` (encode + liblcm receive thread + notify pipe + decode);
 //! - `lcm-keep-latest`: the same into a `Delivery::KeepLatest` channel, read
-//!   by a consumer thread (adds the crossbeam hop).
+//!   by a consumer thread (adds the crossbeam hop);
+//! - `lcm-2-process`: the handler path with the publisher in another process
+//!   (this binary re-run), as between the product's processes.
 //!
 //! Latency is measured from just before publish to the receiving callback
-//! (or consumer), on one monotonic clock. The paths run interleaved in 1 s
+//! (or consumer), on CLOCK_MONOTONIC (shared by processes). The paths run interleaved in 1 s
 //! rounds; ratios are against the baseline of the same run.
 //!
 //! `cargo bench -p lcm --bench latency` runs 10 s per path;
@@ -17,7 +19,7 @@
 
 use std::net::UdpSocket;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use lcm::{Delivery, Lcm, Message, ReceiveThread};
@@ -25,13 +27,15 @@ use lcmtypes::bot_core::robot_state_t;
 
 const RATE_HZ: u64 = 1000;
 
-fn clock() -> Instant {
-    static BASE: OnceLock<Instant> = OnceLock::new();
-    *BASE.get_or_init(Instant::now)
-}
-
+/// CLOCK_MONOTONIC in ns: one clock for every thread and process here.
 fn now_ns() -> i64 {
-    clock().elapsed().as_nanos() as i64
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid timespec out-pointer.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as i64 * 1_000_000_000 + ts.tv_nsec as i64
 }
 
 struct Run {
@@ -195,7 +199,59 @@ fn lcm_keep_latest(dur: Duration, url: &str) -> Run {
     }
 }
 
+/// Env var that turns this binary into the publisher of the two-process path.
+const CHILD_ENV: &str = "LCM_BENCH_CHILD_PUBLISH";
+
+/// Child side: publish at RATE_HZ for the given time, print the count.
+fn child_publish(spec: &str) {
+    let (url, ms) = spec.rsplit_once(' ').expect("url and duration");
+    let tx = Lcm::new(Some(url)).expect("open LCM");
+    let mut msg = fixture();
+    let sent = paced(Duration::from_millis(ms.parse().expect("ms")), |_| {
+        msg.utime = now_ns();
+        tx.publish("BENCH_STATE", &msg).unwrap();
+    });
+    println!("{sent}");
+}
+
+/// Publisher in another process (this binary again), typed handler here.
+fn lcm_two_process(dur: Duration, url: &str) -> Run {
+    let mut rx = Lcm::new(Some(url)).expect("open LCM");
+    let cap = (dur.as_secs() + 1) as usize * RATE_HZ as usize;
+    let lat = Arc::new(Mutex::new(Vec::with_capacity(cap)));
+    let l = lat.clone();
+    let sub = rx
+        .subscribe("BENCH_STATE", move |_, m: robot_state_t| {
+            let t = now_ns();
+            l.lock().unwrap().push(t - m.utime);
+        })
+        .unwrap();
+    let rt = ReceiveThread::spawn(rx, "bench-rx").unwrap();
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .env(CHILD_ENV, format!("{url} {}", dur.as_millis()))
+        .output()
+        .expect("spawn publisher process");
+    assert!(out.status.success(), "publisher process failed");
+    let sent: u64 = String::from_utf8_lossy(&out.stdout)
+        .trim()
+        .parse()
+        .expect("sent count");
+    std::thread::sleep(Duration::from_millis(200));
+    drop(rt.stop().unwrap());
+    let latencies_ns = std::mem::take(&mut *lat.lock().unwrap());
+    Run {
+        name: "lcm-2-process",
+        sent,
+        received: sub.stats().delivered,
+        replaced: 0,
+        latencies_ns,
+    }
+}
+
 fn main() {
+    if let Ok(spec) = std::env::var(CHILD_ENV) {
+        return child_publish(&spec);
+    }
     // `cargo bench` passes `--bench`; ignore arguments.
     let secs = std::env::var("LCM_BENCH_SECONDS")
         .ok()
@@ -205,7 +261,6 @@ fn main() {
         } else {
             10
         });
-    let _ = clock();
     let payload = fixture().encode().unwrap().len();
     println!(
         "publish-to-receive latency, loopback, {RATE_HZ} Hz for {secs} s per path (1 s rounds, interleaved), robot_state_t 30 joints ({payload} B), liblcm {:?}",
@@ -220,6 +275,7 @@ fn main() {
             udp_baseline(round),
             lcm_handler(round, "udpm://239.255.76.67:17290?ttl=0"),
             lcm_keep_latest(round, "udpm://239.255.76.67:17291?ttl=0"),
+            lcm_two_process(round, "udpm://239.255.76.67:17292?ttl=0"),
         ];
         if runs.is_empty() {
             runs.extend(this_round);
