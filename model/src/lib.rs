@@ -47,7 +47,7 @@ pub use jdot_v::{compute_bias_accelerations, frame_jdot_v};
 pub use kinematics::{
     forward_kinematics, forward_kinematics_acceleration, forward_kinematics_velocity,
 };
-pub use model::{BaseKind, Body, Frame, JointKind, JointLimits, Model};
+pub use model::{BaseKind, Body, Collision, Frame, JointKind, JointLimits, Model, Shape};
 pub use rnea::{gravity_torque, nonlinear_effects, rnea};
 pub use spatial::{Force, Inertia, Motion, Se3};
 pub use urdf::{load_urdf_file, load_urdf_str, UrdfError};

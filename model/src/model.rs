@@ -147,6 +147,42 @@ pub struct Frame {
     pub placement: Se3,
 }
 
+/// A collision primitive from the URDF, in the frame of the body it ended up on.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    /// Full side lengths.
+    Box {
+        size: Vector3<f64>,
+    },
+    /// Along the local z axis.
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
+    Capsule {
+        radius: f64,
+        length: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
+    Mesh {
+        filename: String,
+        scale: Vector3<f64>,
+    },
+}
+
+/// One `<collision>` element, moved onto its (merged) body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Collision {
+    /// The URDF link that declared it.
+    pub link: String,
+    pub body: usize,
+    /// Placement of the shape in the body frame.
+    pub placement: Se3,
+    pub shape: Shape,
+}
+
 /// The immutable model. Build it with [`crate::urdf::load_urdf_str`] or [`crate::atlas::model`].
 #[derive(Clone, Debug)]
 pub struct Model {
@@ -155,6 +191,8 @@ pub struct Model {
     /// Bodies in depth-first order (children sorted by joint name, as Pinocchio does).
     pub bodies: Vec<Body>,
     pub frames: Vec<Frame>,
+    /// Collision primitives, on the bodies after fixed-joint merging.
+    pub collisions: Vec<Collision>,
     pub nq: usize,
     pub nv: usize,
     /// Gravity in world axes, `[0, 0, -9.81]` by default.
@@ -173,6 +211,7 @@ impl Model {
         base: BaseKind,
         bodies: Vec<Body>,
         frames: Vec<Frame>,
+        collisions: Vec<Collision>,
     ) -> Self {
         let nq = bodies.iter().map(|b| b.joint.nq()).sum();
         let nv = bodies.iter().map(|b| b.joint.nv()).sum();
@@ -201,6 +240,7 @@ impl Model {
             base,
             bodies,
             frames,
+            collisions,
             nq,
             nv,
             gravity: Vector3::new(0.0, 0.0, -9.81),

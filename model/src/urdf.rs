@@ -8,7 +8,7 @@
 //! inertia is merged into it; such links may omit `<inertial>` (pure frames such as the
 //! sole frames). Every other link needs a positive mass and a positive-definite inertia.
 
-use crate::model::{BaseKind, Body, Frame, JointKind, JointLimits, Model};
+use crate::model::{BaseKind, Body, Collision, Frame, JointKind, JointLimits, Model, Shape};
 use crate::spatial::{Inertia, Se3};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::HashMap;
@@ -159,6 +159,42 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<Option<Inertia>, UrdfError> {
     }))
 }
 
+/// The link's collision elements, placed in the body frame (`link_in_body`).
+fn collect_collisions(
+    link: &urdf_rs::Link,
+    body: usize,
+    link_in_body: &Se3,
+    out: &mut Vec<Collision>,
+) {
+    for c in &link.collision {
+        let shape = match &c.geometry {
+            urdf_rs::Geometry::Box { size } => Shape::Box {
+                size: Vector3::from(size.0),
+            },
+            urdf_rs::Geometry::Cylinder { radius, length } => Shape::Cylinder {
+                radius: *radius,
+                length: *length,
+            },
+            urdf_rs::Geometry::Capsule { radius, length } => Shape::Capsule {
+                radius: *radius,
+                length: *length,
+            },
+            urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius: *radius },
+            urdf_rs::Geometry::Mesh { filename, scale } => Shape::Mesh {
+                filename: filename.clone(),
+                scale: scale.map_or(Vector3::new(1.0, 1.0, 1.0), |s| Vector3::from(s.0)),
+            },
+        };
+        let origin = Se3::from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0);
+        out.push(Collision {
+            link: link.name.clone(),
+            body,
+            placement: link_in_body.mul(&origin),
+            shape,
+        });
+    }
+}
+
 fn build(robot: &urdf_rs::Robot, base: BaseKind) -> Result<Model, UrdfError> {
     let mut link_index: HashMap<&str, usize> = HashMap::new();
     for (i, l) in robot.links.iter().enumerate() {
@@ -239,6 +275,7 @@ fn build(robot: &urdf_rs::Robot, base: BaseKind) -> Result<Model, UrdfError> {
 
     let mut bodies: Vec<Body> = Vec::new();
     let mut frames: Vec<Frame> = Vec::new();
+    let mut collisions: Vec<Collision> = Vec::new();
     let mut visited = vec![false; robot.links.len()];
     let root_link = &robot.links[root];
     let root_inertia = link_inertia(root_link)?;
@@ -279,6 +316,7 @@ fn build(robot: &urdf_rs::Robot, base: BaseKind) -> Result<Model, UrdfError> {
         placement: Se3::identity(),
     });
     visited[root] = true;
+    collect_collisions(root_link, 0, &Se3::identity(), &mut collisions);
     let (mut nq, mut nv) = (root_joint.nq(), root_joint.nv());
 
     // Depth-first pre-order walk over joints, as Pinocchio numbers them. Each stack
@@ -311,6 +349,7 @@ fn build(robot: &urdf_rs::Robot, base: BaseKind) -> Result<Model, UrdfError> {
                 body,
                 placement,
             });
+            collect_collisions(child_link, body, &placement, &mut collisions);
             stack.extend(children[child].iter().rev().map(|&c| (c, body, placement)));
             continue;
         }
@@ -378,6 +417,7 @@ fn build(robot: &urdf_rs::Robot, base: BaseKind) -> Result<Model, UrdfError> {
             body: idx,
             placement: Se3::identity(),
         });
+        collect_collisions(child_link, idx, &Se3::identity(), &mut collisions);
         stack.extend(
             children[child]
                 .iter()
@@ -391,5 +431,11 @@ fn build(robot: &urdf_rs::Robot, base: BaseKind) -> Result<Model, UrdfError> {
             robot.links[l].name, root_link.name
         )));
     }
-    Ok(Model::finish(robot.name.clone(), base, bodies, frames))
+    Ok(Model::finish(
+        robot.name.clone(),
+        base,
+        bodies,
+        frames,
+        collisions,
+    ))
 }

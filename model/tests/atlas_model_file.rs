@@ -166,3 +166,30 @@ fn same_robot_as_the_reference_urdf() {
     let fixed = model::load_urdf_str(atlas::URDF, BaseKind::Fixed).unwrap();
     assert_eq!((fixed.nq, fixed.nv), (30, 30));
 }
+
+/// The foot collision boxes end up on the ankle bodies, as DESIGN section 3 gives them.
+#[test]
+fn foot_collision_boxes_are_on_the_foot_bodies() {
+    let m = atlas::model().unwrap();
+    let total: usize = urdf_rs::read_from_string(atlas::URDF)
+        .unwrap()
+        .links
+        .iter()
+        .map(|l| l.collision.len())
+        .sum();
+    assert_eq!(m.collisions.len(), total);
+    for side in Side::BOTH {
+        let body = m.frames[m.frame_id(side.foot_frame()).unwrap()].body;
+        let boxes: Vec<_> = m.collisions.iter().filter(|c| c.body == body).collect();
+        assert_eq!(boxes.len(), 2);
+        for (c, (size, centre)) in boxes.iter().zip(atlas::FOOT_BOXES) {
+            assert_eq!(
+                c.shape,
+                model::Shape::Box {
+                    size: Vector3::from(size)
+                }
+            );
+            assert!((c.placement.trans - Vector3::from(centre)).norm() < 1e-15);
+        }
+    }
+}
