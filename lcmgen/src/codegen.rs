@@ -113,6 +113,23 @@ fn prim_method(p: Primitive) -> &'static str {
     }
 }
 
+/// `v` names a place (`self.x`) at depth 0 and a reference (`e0`) inside loops.
+fn as_ref(v: &str, depth: usize) -> String {
+    if depth == 0 {
+        format!("&{v}")
+    } else {
+        v.to_string()
+    }
+}
+
+fn as_val(v: &str, depth: usize) -> String {
+    if depth == 0 {
+        v.to_string()
+    } else {
+        format!("*{v}")
+    }
+}
+
 /// Numeric primitives with bulk array readers and writers in lcm-codec.
 fn bulk_prim(t: &TypeRef) -> Option<Primitive> {
     match t {
@@ -187,13 +204,23 @@ impl Ctx<'_> {
         match dims.split_first() {
             None => match &m.ty {
                 TypeRef::Primitive(Primitive::String) => {
-                    let _ = writeln!(out, "{ind}enc.put_string({v})?;");
+                    let _ = writeln!(out, "{ind}enc.put_string({})?;", as_ref(v, depth));
                 }
                 TypeRef::Primitive(p) => {
-                    let _ = writeln!(out, "{ind}enc.put_{}(*{v});", prim_method(*p));
+                    let _ = writeln!(
+                        out,
+                        "{ind}enc.put_{}({});",
+                        prim_method(*p),
+                        as_val(v, depth)
+                    );
                 }
                 TypeRef::Struct(_) => {
-                    let _ = writeln!(out, "{ind}{}::Message::encode_body({v}, enc)?;", self.codec);
+                    let _ = writeln!(
+                        out,
+                        "{ind}{}::Message::encode_body({}, enc)?;",
+                        self.codec,
+                        as_ref(v, depth)
+                    );
                 }
             },
             Some((d, rest)) => {
@@ -205,7 +232,7 @@ impl Ctx<'_> {
                     };
                     let _ = writeln!(
                         out,
-                        "{ind}if ({v}).len() as u64 != self.{len} as i64 as u64 {{ return ::core::result::Result::Err({c}::EncodeError::LengthMismatch {{ type_name: {tn:?}, field: {field:?}, length_field: {lf:?}, declared: self.{len} as i64, actual: ({v}).len() }}); }}",
+                        "{ind}if {v}.len() as u64 != self.{len} as i64 as u64 {{ return ::core::result::Result::Err({c}::EncodeError::LengthMismatch {{ type_name: {tn:?}, field: {field:?}, length_field: {lf:?}, declared: self.{len} as i64, actual: {v}.len() }}); }}",
                         len = rust_ident(member),
                         c = self.codec,
                         tn = s.name.full(),
@@ -213,15 +240,15 @@ impl Ctx<'_> {
                     );
                 }
                 if rest.is_empty() && matches!(m.ty, TypeRef::Primitive(Primitive::Byte)) {
-                    let _ = writeln!(out, "{ind}enc.put_bytes(&({v})[..]);");
+                    let _ = writeln!(out, "{ind}enc.put_bytes(&{v}[..]);");
                     return;
                 }
                 if let (true, Some(p)) = (rest.is_empty(), bulk_prim(&m.ty)) {
-                    let _ = writeln!(out, "{ind}enc.put_{}_slice(&({v})[..]);", prim_method(p));
+                    let _ = writeln!(out, "{ind}enc.put_{}_slice(&{v}[..]);", prim_method(p));
                     return;
                 }
                 let var = format!("e{depth}");
-                let _ = writeln!(out, "{ind}for {var} in ({v}).iter() {{");
+                let _ = writeln!(out, "{ind}for {var} in {v}.iter() {{");
                 self.encode(out, s, m, &var, rest, depth + 1);
                 let _ = writeln!(out, "{ind}}}");
             }
@@ -289,7 +316,7 @@ impl Ctx<'_> {
             for (k, d) in dims.iter().enumerate() {
                 match d {
                     Dim::Const { size, .. } => factors.push(size.to_string()),
-                    Dim::Var { .. } if k == 0 => factors.push(format!("({v}).len()")),
+                    Dim::Var { .. } if k == 0 => factors.push(format!("{v}.len()")),
                     Dim::Var { .. } => unreachable!("inner_var is false"),
                 }
             }
@@ -297,13 +324,13 @@ impl Ctx<'_> {
         }
         match dims.split_first() {
             None => match &m.ty {
-                TypeRef::Primitive(Primitive::String) => format!("(5 + ({v}).len())"),
-                _ => format!("{}::Message::body_size({v})", self.codec),
+                TypeRef::Primitive(Primitive::String) => format!("(5 + {v}.len())"),
+                _ => format!("{}::Message::body_size({})", self.codec, as_ref(v, depth)),
             },
             Some((_, rest)) => {
                 let var = format!("e{depth}");
                 format!(
-                    "({v}).iter().map(|{var}| {}).sum::<usize>()",
+                    "{v}.iter().map(|{var}| {}).sum::<usize>()",
                     self.size(m, &var, rest, depth + 1)
                 )
             }
@@ -413,7 +440,7 @@ fn gen_struct(ctx: &Ctx, s: &StructDef, i: usize, out: &mut String) {
     // body_size
     let mut parts: Vec<String> = Vec::new();
     for m in &s.members {
-        parts.push(ctx.size(m, &format!("&self.{}", rust_ident(&m.name)), &m.dims, 0));
+        parts.push(ctx.size(m, &format!("self.{}", rust_ident(&m.name)), &m.dims, 0));
     }
     if parts.is_empty() {
         parts.push("0".into());
@@ -433,7 +460,7 @@ fn gen_struct(ctx: &Ctx, s: &StructDef, i: usize, out: &mut String) {
             out,
             s,
             m,
-            &format!("&self.{}", rust_ident(&m.name)),
+            &format!("self.{}", rust_ident(&m.name)),
             &m.dims,
             0,
         );
