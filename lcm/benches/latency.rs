@@ -28,6 +28,7 @@ use lcmtypes::bot_core::robot_state_t;
 const RATE_HZ: u64 = 1000;
 
 /// CLOCK_MONOTONIC in ns: one clock for every thread and process here.
+#[allow(clippy::unnecessary_cast)] // time_t / c_long are not i64 everywhere
 fn now_ns() -> i64 {
     let mut ts = libc::timespec {
         tv_sec: 0,
