@@ -57,6 +57,11 @@ struct SimWorld {
   btMultiBody* robot = nullptr;
   std::vector<btMultiBodyLinkCollider*> colliders;
   std::vector<btMultiBodyConstraint*> limits;
+  // Per limit: its link, range, and whether it is in the world now.
+  std::vector<int> limit_link;
+  std::vector<double> limit_lower, limit_upper;
+  std::vector<char> limit_active;
+  double limit_margin = 0.0;
   // COM frame -> URDF link frame, per Bullet link index + 1 (0 = base).
   std::vector<btTransform> com_to_link;
   std::vector<int> joint_type;
@@ -113,9 +118,9 @@ SimWorld* sim_world_new(const SimWorldSettings* s) {
 
 void sim_world_free(SimWorld* w) {
   if (!w) return;
-  for (btMultiBodyConstraint* c : w->limits) {
-    w->world->removeMultiBodyConstraint(c);
-    delete c;
+  for (size_t i = 0; i < w->limits.size(); ++i) {
+    if (w->limit_active[i]) w->world->removeMultiBodyConstraint(w->limits[i]);
+    delete w->limits[i];
   }
   for (btMultiBodyLinkCollider* c : w->colliders) {
     w->world->removeCollisionObject(c);
@@ -215,6 +220,11 @@ int32_t sim_world_add_robot(SimWorld* w, const SimRobotDesc* d) {
   mb->setCanSleep(false);
   mb->setHasSelfCollision(d->self_collision != 0);
   mb->setMaxCoordinateVelocity(d->max_coordinate_velocity);
+  // A joint moves at most max_coordinate_velocity * dt per step, so a limit
+  // row farther away than that cannot act this step (its speculative bound
+  // is slack). Twice that margin keeps only the rows that can matter in the
+  // solver, which otherwise iterates two idle rows per joint.
+  w->limit_margin = 2.0 * d->max_coordinate_velocity * w->settings.dt;
   mb->setBaseWorldTransform(btTransform::getIdentity() * to_bt(d->base_inertial));
   w->world->addMultiBody(mb);
 
@@ -260,6 +270,10 @@ int32_t sim_world_add_robot(SimWorld* w, const SimRobotDesc* d) {
       btMultiBodyJointLimitConstraint* c = new btMultiBodyJointLimitConstraint(mb, i, l.lower, l.upper);
       w->world->addMultiBodyConstraint(c);
       w->limits.push_back(c);
+      w->limit_link.push_back(i);
+      w->limit_lower.push_back(l.lower);
+      w->limit_upper.push_back(l.upper);
+      w->limit_active.push_back(1);
     }
   }
   return 0;
@@ -370,9 +384,21 @@ void sim_robot_momentum(const SimWorld* w, double* mass, double com[3], double c
   put(l, ang);
 }
 
+static void update_active_limits(SimWorld* w) {
+  btMultiBody* mb = w->robot;
+  for (size_t i = 0; i < w->limits.size(); ++i) {
+    const double q = mb->getJointPos(w->limit_link[i]);
+    const char near = (q - w->limit_lower[i] < w->limit_margin) || (w->limit_upper[i] - q < w->limit_margin);
+    if (near && !w->limit_active[i]) w->world->addMultiBodyConstraint(w->limits[i]);
+    if (!near && w->limit_active[i]) w->world->removeMultiBodyConstraint(w->limits[i]);
+    w->limit_active[i] = near;
+  }
+}
+
 void sim_world_step(SimWorld* w) {
   btMultiBody* mb = w->robot;
   if (mb) {
+    update_active_limits(w);
     for (int i = 0; i < mb->getNumLinks(); ++i) {
       if (w->joint_type[i] == SIM_JOINT_REVOLUTE) mb->addJointTorque(i, w->torque[i]);
     }

@@ -319,7 +319,7 @@ pub fn run(sim: &mut Sim, settings: IoSettings) -> Result<RunStats> {
         match cmd {
             Some(c) => {
                 consecutive_misses = 0;
-                sim.step(Actuation::Command(&c));
+                sim.step(Actuation::Command(&c))?;
                 last = c;
             }
             None => {
@@ -327,9 +327,9 @@ pub fn run(sim: &mut Sim, settings: IoSettings) -> Result<RunStats> {
                 sim.command_misses = io.stats.misses;
                 consecutive_misses += 1;
                 if consecutive_misses <= io.settings.hold_ticks {
-                    sim.step(Actuation::Command(&last));
+                    sim.step(Actuation::Command(&last))?;
                 } else {
-                    sim.step(Actuation::Damp);
+                    sim.step(Actuation::Damp)?;
                 }
             }
         }

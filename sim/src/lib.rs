@@ -8,6 +8,7 @@ pub mod contact_truth;
 pub(crate) mod ffi;
 pub mod io;
 pub mod joint_command;
+pub mod pd_hold;
 pub mod robot_model;
 pub mod sensors;
 pub mod step;

@@ -387,12 +387,22 @@ impl Sim {
     }
 
     /// One tick: joint torques from `actuation`, pushes, one physics step,
-    /// then new sensor and truth messages. A paused sim does not move.
-    pub fn step(&mut self, actuation: Actuation) {
+    /// then new sensor and truth messages. A paused sim does not move. A
+    /// command that fails [`Sim::accept_command`] is not used: the tick runs
+    /// in safe damping and the error is returned.
+    pub fn step(&mut self, actuation: Actuation) -> Result<(), CommandError> {
         if self.paused {
-            return;
+            return Ok(());
         }
         let dt = self.settings.world.dt;
+        let mut actuation = actuation;
+        let mut result = Ok(());
+        if let Actuation::Command(cmd) = actuation {
+            if let Err(e) = self.servo.accept(cmd, &atlas::JOINT_NAMES) {
+                actuation = Actuation::Damp;
+                result = Err(e);
+            }
+        }
         match actuation {
             Actuation::Command(cmd) => {
                 let mut tau = [0.0; 30];
@@ -430,6 +440,7 @@ impl Sim {
         self.world.step();
         self.tick += 1;
         self.observe();
+        result
     }
 
     /// Fills `state` and `truth` from the world's current state.

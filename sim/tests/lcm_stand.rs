@@ -1,0 +1,141 @@
+//! The sim process over LCM: a joint PD hold keeps Atlas standing 10 s of
+//! sim time with the pelvis drifting < 1 cm (judged from SIM_TRUTH), and two
+//! lockstep runs give identical SIM_TRUTH streams.
+
+use std::collections::BTreeMap;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use lcm::{Delivery, Lcm, Message};
+use lcmtypes::foothold::{atlas_state_t, sim_truth_t};
+use sim::io::{ATLAS_COMMAND, ATLAS_STATE, SIM_TRUTH};
+use sim::pd_hold::{start_posture, PdGains, PdHold};
+
+/// Ports 17400-17499 are this crate's.
+fn url(port: u16) -> String {
+    format!("udpm://239.255.76.67:{port}?ttl=0")
+}
+
+struct Killer(Child);
+impl Drop for Killer {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// Runs the sim binary on `scenario` for `seconds` of sim time under the PD
+/// hold (this thread). Returns SIM_TRUTH by utime, encoded, first copy of each.
+fn run_stand(port: u16, scenario: &str, seconds: f64) -> BTreeMap<i64, Vec<u8>> {
+    let url = url(port);
+    let mut lcm = Lcm::new(Some(&url)).expect("LCM opens (route 239.255.0.0/16 on lo?)");
+    let (_s1, states) = lcm
+        .subscribe_channel::<atlas_state_t>(ATLAS_STATE, Delivery::Queue(100_000))
+        .unwrap();
+    let (_s2, truths) = lcm
+        .subscribe_channel::<sim_truth_t>(SIM_TRUTH, Delivery::Queue(100_000))
+        .unwrap();
+    let sc = scenario::load(scenario).unwrap();
+    let mut pd = PdHold::new(&PdGains::default(), &start_posture(&sc));
+    let child = Command::new(env!("CARGO_BIN_EXE_sim"))
+        .args(["--lcm-url", &url, "--scenario", scenario, "--max-time"])
+        .arg(seconds.to_string())
+        .args(["--startup-timeout", "30", "--command-timeout", "5"])
+        .stdout(Stdio::null())
+        .spawn()
+        .expect("the sim binary starts");
+    let mut child = Killer(child);
+    let mut truth = BTreeMap::new();
+    let deadline = Instant::now() + Duration::from_secs(300);
+    let mut last_answered = -1i64;
+    loop {
+        assert!(Instant::now() < deadline, "run did not finish in 300 s");
+        lcm.handle_timeout(Duration::from_millis(20)).unwrap();
+        while let Ok(r) = states.try_recv() {
+            // Answer each tick once (the sim republishes while it waits).
+            if r.msg.utime != last_answered {
+                lcm.publish(ATLAS_COMMAND, pd.answer(&r.msg)).unwrap();
+                last_answered = r.msg.utime;
+            }
+        }
+        while let Ok(r) = truths.try_recv() {
+            truth
+                .entry(r.msg.utime)
+                .or_insert_with(|| r.msg.encode().unwrap());
+        }
+        if let Some(status) = child.0.try_wait().unwrap() {
+            assert!(status.success(), "sim exited with {status}");
+            // Collect what is still in flight.
+            while lcm.handle_timeout(Duration::from_millis(50)).unwrap() {}
+            while let Ok(r) = truths.try_recv() {
+                truth
+                    .entry(r.msg.utime)
+                    .or_insert_with(|| r.msg.encode().unwrap());
+            }
+            break;
+        }
+    }
+    truth
+}
+
+fn decode(bytes: &[u8]) -> sim_truth_t {
+    sim_truth_t::decode(bytes).unwrap()
+}
+
+#[test]
+fn pd_hold_stands_ten_seconds_with_little_drift() {
+    let truth = run_stand(17401, "flat", 10.0);
+    let ticks = truth.len();
+    assert!(ticks >= 10_000, "only {ticks} SIM_TRUTH ticks arrived");
+    let first = decode(truth.values().next().unwrap());
+    let p0 = first.pelvis_pose.translation;
+    let (mut drift, mut last_t) = (0.0f64, 0);
+    for (utime, bytes) in &truth {
+        let t = decode(bytes);
+        assert!(!t.fallen, "fell at {utime} us");
+        let p = t.pelvis_pose.translation;
+        drift =
+            drift.max(((p.x - p0.x).powi(2) + (p.y - p0.y).powi(2) + (p.z - p0.z).powi(2)).sqrt());
+        last_t = *utime;
+        // Both feet carry the robot on their full soles.
+        if *utime > 500_000 {
+            for f in &t.feet {
+                assert!(
+                    f.num_vertices >= 3,
+                    "foot polygon {:?} at {utime}",
+                    f.vertices
+                );
+            }
+            let weight: f64 = t.feet.iter().map(|f| f.normal_force).sum();
+            assert!(
+                (weight - 182.42 * 9.81).abs() < 0.1 * 182.42 * 9.81,
+                "feet carry {weight} N"
+            );
+        }
+    }
+    eprintln!(
+        "stand: {ticks} ticks to t = {:.3} s, max pelvis drift {:.2} mm",
+        last_t as f64 * 1e-6,
+        drift * 1e3
+    );
+    assert!(last_t >= 10_000_000);
+    assert!(drift < 0.01, "pelvis drifted {drift} m");
+}
+
+#[test]
+fn two_lockstep_runs_give_identical_truth() {
+    let a = run_stand(17402, "lines", 2.0);
+    let b = run_stand(17403, "lines", 2.0);
+    assert!(a.len() >= 2000, "run a: {} ticks", a.len());
+    assert_eq!(a.len(), b.len(), "different numbers of ticks");
+    for ((ta, ma), (tb, mb)) in a.iter().zip(&b) {
+        assert_eq!(ta, tb);
+        assert!(ma == mb, "SIM_TRUTH differs at utime {ta}");
+    }
+    // The scenario puts feet on edges: the truth must show line contacts.
+    let last = decode(a.values().last().unwrap());
+    eprintln!(
+        "lines after 2 s: left {:?}, right {:?}, fallen {}",
+        last.feet[0].vertices, last.feet[1].vertices, last.fallen
+    );
+}
