@@ -341,7 +341,9 @@ impl Ctx<'_> {
 fn doc(out: &mut String, indent: &str, comment: &Option<String>) {
     if let Some(c) = comment {
         for l in c.lines() {
-            let _ = writeln!(out, "{indent}/// {}", l.replace('\r', ""));
+            // Brackets in .lcm comments are units ("[m]"), not rustdoc links.
+            let text = l.replace('\r', "").replace('[', "\\[").replace(']', "\\]");
+            let _ = writeln!(out, "{indent}/// {text}");
         }
     }
 }
