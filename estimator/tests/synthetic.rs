@@ -129,12 +129,28 @@ fn run(robot: &mut SwayRobot, seconds: f64, noise: SensorNoise, seed: u64) -> Er
     run_with(LegChain, robot, seconds, noise, seed)
 }
 
+/// Both feet loaded, as in double support.
+fn both_feet(_t: f64) -> [f64; 2] {
+    [900.0, 890.0]
+}
+
 fn run_with<K: LegKinematics>(
     kin: K,
     robot: &mut SwayRobot,
     seconds: f64,
     noise: SensorNoise,
     seed: u64,
+) -> Errors {
+    run_loaded(kin, robot, seconds, noise, seed, both_feet)
+}
+
+fn run_loaded<K: LegKinematics>(
+    kin: K,
+    robot: &mut SwayRobot,
+    seconds: f64,
+    noise: SensorNoise,
+    seed: u64,
+    load: fn(f64) -> [f64; 2],
 ) -> Errors {
     let mut est = Estimator::new(EstimatorSettings::default(), kin, joint_names()).unwrap();
     let mut rng = Noise::new(seed);
@@ -145,13 +161,9 @@ fn run_with<K: LegKinematics>(
     for k in 0..=n {
         let utime = k * 1000;
         let truth = robot.truth(utime);
-        let msg = sense(
-            &truth,
-            robot.accel_world(utime as f64 * 1e-6),
-            &noise,
-            &mut rng,
-            [900.0, 890.0],
-        );
+        let t = utime as f64 * 1e-6;
+        let weight = load(t);
+        let msg = sense(&truth, robot.accel_world(t), &noise, &mut rng, weight);
         let (out, status) = est.step(&msg.view());
         assert_eq!(
             out.utime, utime,
@@ -162,7 +174,14 @@ fn run_with<K: LegKinematics>(
         } else {
             assert_eq!(status.faults, 0, "tick {k}");
         }
-        assert!(status.in_contact[0] && status.in_contact[1]);
+        // The Schmitt trigger follows the load (the sensed force is noisy).
+        for side in 0..2 {
+            if weight[side] > 100.0 {
+                assert!(status.in_contact[side], "tick {k} side {side}");
+            } else if weight[side] < 10.0 {
+                assert!(!status.in_contact[side], "tick {k} side {side}");
+            }
+        }
         if utime < 500_000 {
             continue;
         }
@@ -277,6 +296,39 @@ fn noisy_sway_through_the_model_crate() {
         e.orientation_max_deg < 0.5,
         "orientation {}",
         e.orientation_max_deg
+    );
+    assert!(e.position_max_m < 0.01, "position {}", e.position_max_m);
+}
+
+/// Alternating single support: each foot in turn unloaded for 0.4 s (as if
+/// lifted a hair), so contacts come and go and anchors are re-laid.
+fn alternating(t: f64) -> [f64; 2] {
+    match ((t / 0.4) as i64) % 3 {
+        0 => [1790.0, 0.0],
+        1 => [895.0, 895.0],
+        _ => [0.0, 1790.0],
+    }
+}
+
+#[test]
+fn alternating_single_support_keeps_the_accuracy() {
+    let mut robot = SwayRobot::new();
+    let e = run_loaded(
+        LegChain,
+        &mut robot,
+        10.0,
+        SensorNoise::typical(),
+        21,
+        alternating,
+    );
+    eprintln!(
+        "alternating support: v rms {:.4} m/s, position max {:.4} m",
+        e.velocity_rms_m_s, e.position_max_m
+    );
+    assert!(
+        e.velocity_rms_m_s < 0.02,
+        "velocity rms {}",
+        e.velocity_rms_m_s
     );
     assert!(e.position_max_m < 0.01, "position {}", e.position_max_m);
 }
