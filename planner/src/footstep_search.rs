@@ -248,8 +248,10 @@ impl FootstepSearch<'_> {
                 best_partial = Some((remaining, ni));
             }
             if n.depth >= p.max_steps {
+                // The most promising node is as deep as allowed: searching
+                // the shallower rest would not reach the goal either.
                 depth_limited = true;
-                continue;
+                break;
             }
             expansions += 1;
             let swing = n.side.other();

@@ -112,18 +112,6 @@ fn plan_inner(
     match &request.task {
         Task::Goal { x, y, yaw } => {
             let goal = goal_feet(*x, *y, *yaw, params);
-            let mut goal_exp = Vec::with_capacity(2);
-            for side in [Side::Left, Side::Right] {
-                let g = goal[side.index()];
-                let e = expect_foothold(terrain, &sole, &g.plane(), params, &mut scratch);
-                if let Some(r) = &e.rejection {
-                    return fail(
-                        PlanStatus::GoalOffTerrain,
-                        format!("{side:?} goal foot at ({:.2}, {:.2}): {r}", g.x, g.y),
-                    );
-                }
-                goal_exp.push(e);
-            }
             // A goal beyond max_steps of the longest strides is refused at once.
             let d = start_snapped[0].distance_xy(&goal[0]) + start_snapped[1].distance_xy(&goal[1]);
             let min_steps = (d / (2.0 * params.max_step_length)).ceil() as usize;
@@ -136,6 +124,18 @@ fn plan_inner(
                         params.max_steps
                     ),
                 );
+            }
+            let mut goal_exp = Vec::with_capacity(2);
+            for side in [Side::Left, Side::Right] {
+                let g = goal[side.index()];
+                let e = expect_foothold(terrain, &sole, &g.plane(), params, &mut scratch);
+                if let Some(r) = &e.rejection {
+                    return fail(
+                        PlanStatus::GoalOffTerrain,
+                        format!("{side:?} goal foot at ({:.2}, {:.2}): {r}", g.x, g.y),
+                    );
+                }
+                goal_exp.push(e);
             }
             let search = FootstepSearch {
                 terrain,

@@ -1,1 +1,108 @@
-fn main() {}
+//! The planner process: answers FOOTSTEP_PLAN_REQUEST with
+//! FOOTSTEP_PLAN_RESPONSE, planning on the latest TERRAIN_MAP or on the
+//! request's inline terrain. Channels are declared in `planner::io`.
+
+use std::sync::mpsc;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use anyhow::Context;
+use clap::Parser;
+use planner::io::{self, PlannerNode};
+
+/// Footstep planner with foothold expectations (FOOTSTEP_PLAN_REQUEST in,
+/// FOOTSTEP_PLAN_RESPONSE out, TERRAIN_MAP in, PROCESS_STATUS out).
+#[derive(Parser, Debug)]
+#[command(version, about)]
+struct Args {
+    /// LCM URL, e.g. udpm://239.255.76.67:7667?ttl=0
+    #[arg(long, env = "LCM_DEFAULT_URL")]
+    lcm_url: Option<String>,
+    /// Stop after this many seconds (tests); run until killed when absent.
+    #[arg(long)]
+    exit_after: Option<f64>,
+}
+
+enum Inbound {
+    Request(Vec<u8>),
+    Map(Vec<u8>),
+}
+
+fn wall_us() -> i64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_micros() as i64)
+}
+
+fn main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    let mut lcm = lcm::Lcm::new(args.lcm_url.as_deref()).context("opening LCM")?;
+    let (tx, rx) = mpsc::channel::<Inbound>();
+    let tx_map = tx.clone();
+    let _requests = lcm
+        .subscribe_raw(io::FOOTSTEP_PLAN_REQUEST, move |_, bytes| {
+            let _ = tx.send(Inbound::Request(bytes.to_vec()));
+        })
+        .context("subscribing to FOOTSTEP_PLAN_REQUEST")?;
+    let _maps = lcm
+        .subscribe_raw(io::TERRAIN_MAP, move |_, bytes| {
+            let _ = tx_map.send(Inbound::Map(bytes.to_vec()));
+        })
+        .context("subscribing to TERRAIN_MAP")?;
+    eprintln!("planner: listening on {}", lcm.url());
+
+    let mut node = PlannerNode::new();
+    let started = Instant::now();
+    let mut last_status = Instant::now() - Duration::from_secs(10);
+    let mut ticks: i64 = 0;
+    let mut ticks_at_status: i64 = 0;
+    loop {
+        if let Err(e) = lcm.handle_timeout(Duration::from_millis(50)) {
+            eprintln!("planner: LCM receive failed: {e}");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        ticks += 1;
+        while let Ok(msg) = rx.try_recv() {
+            match msg {
+                Inbound::Map(bytes) => {
+                    if let Err(e) = node.on_terrain_map(&bytes) {
+                        eprintln!("planner: {e}");
+                    }
+                }
+                Inbound::Request(bytes) => {
+                    let plan = node.on_request(&bytes, wall_us());
+                    eprintln!(
+                        "planner: request {} -> status {} ({} steps, {:.1} ms) {}",
+                        plan.request_id,
+                        plan.status,
+                        plan.num_steps,
+                        plan.planning_time * 1e3,
+                        plan.reason
+                    );
+                    if let Err(e) = lcm.publish(io::FOOTSTEP_PLAN_RESPONSE, &plan) {
+                        eprintln!("planner: cannot publish the plan: {e}");
+                    }
+                }
+            }
+        }
+        let since = last_status.elapsed().as_secs_f64();
+        if since >= io::STATUS_PERIOD {
+            let rate = (ticks - ticks_at_status) as f64 / since.min(10.0);
+            let status = node.status(wall_us(), wall_us(), rate, ticks);
+            if let Err(e) = lcm.publish(io::PROCESS_STATUS, &status) {
+                eprintln!("planner: cannot publish PROCESS_STATUS: {e}");
+            }
+            last_status = Instant::now();
+            ticks_at_status = ticks;
+        }
+        if args
+            .exit_after
+            .is_some_and(|t| started.elapsed().as_secs_f64() > t)
+        {
+            eprintln!(
+                "planner: exit after {:.1} s",
+                started.elapsed().as_secs_f64()
+            );
+            return Ok(());
+        }
+    }
+}

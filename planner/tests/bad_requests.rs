@@ -1,0 +1,322 @@
+//! Bad requests get a failure status with a reason, within the time
+//! budget, and the planner keeps serving (driven through the step core
+//! `PlannerNode` with encoded messages, no sockets).
+
+use lcmtypes::foothold::{footstep_plan_request_t, footstep_plan_t, footstep_t};
+use lcmtypes::Message;
+use planner::io::{foot_to_msg, parameters_to_msg, PlannerNode};
+use planner::{
+    plan, request_for_scenario, FootPose, OperatorStep, PlanStatus, PlannerParameters, Side, Task,
+};
+use scenario::terrain_map::to_terrain_map;
+
+fn request(name: &str, goal: [f64; 3]) -> footstep_plan_request_t {
+    let s = scenario::embedded(name).unwrap();
+    let r = request_for_scenario(&s, 7).unwrap();
+    let mut m = footstep_plan_request_t {
+        request_id: 42,
+        mode: footstep_plan_request_t::MODE_GOAL,
+        start_feet: [foot_to_msg(&r.start_feet[0]), foot_to_msg(&r.start_feet[1])],
+        first_side: -1,
+        goal,
+        terrain_source: footstep_plan_request_t::TERRAIN_INLINE,
+        terrain: to_terrain_map(&s.terrain, 0, 1),
+        ..Default::default()
+    };
+    m.num_steps = 0;
+    m
+}
+
+fn answer(node: &mut PlannerNode, m: &footstep_plan_request_t) -> footstep_plan_t {
+    node.on_request(&m.encode().unwrap(), 0)
+}
+
+const BUDGET: f64 = 0.5;
+
+fn assert_failure(p: &footstep_plan_t, status: i8, words: &str) {
+    assert_eq!(p.status, status, "status {} reason {}", p.status, p.reason);
+    assert!(
+        p.reason.to_lowercase().contains(words),
+        "reason `{}` should mention `{words}`",
+        p.reason
+    );
+    assert!(
+        p.planning_time < BUDGET,
+        "answered in {} s",
+        p.planning_time
+    );
+}
+
+#[test]
+fn bad_requests_get_a_reason_and_the_planner_keeps_serving() {
+    let mut node = PlannerNode::new();
+    let good = request("lines", [2.85, 0.0, 0.0]);
+
+    // A malformed message: truncated, garbage, wrong type.
+    let bytes = good.encode().unwrap();
+    let p = node.on_request(&bytes[..bytes.len() / 2], 0);
+    assert_failure(&p, footstep_plan_t::STATUS_BAD_REQUEST, "malformed");
+    assert_eq!(p.request_id, -1);
+    let p = node.on_request(&[0xde, 0xad, 0xbe, 0xef, 1, 2, 3], 0);
+    assert_failure(&p, footstep_plan_t::STATUS_BAD_REQUEST, "malformed");
+    let p = node.on_request(&footstep_t::default().encode().unwrap(), 0);
+    assert_failure(&p, footstep_plan_t::STATUS_BAD_REQUEST, "malformed");
+
+    // A non-finite goal.
+    for g in [
+        [f64::NAN, 0.0, 0.0],
+        [0.0, f64::INFINITY, 0.0],
+        [1.0, 0.0, f64::NEG_INFINITY],
+    ] {
+        let p = answer(&mut node, &request("flat", g));
+        assert_failure(&p, footstep_plan_t::STATUS_BAD_REQUEST, "not finite");
+        assert_eq!(p.request_id, 42);
+    }
+
+    // Empty terrain.
+    let mut m = request("flat", [1.0, 0.0, 0.0]);
+    m.terrain = Default::default();
+    let p = answer(&mut node, &m);
+    assert_failure(&p, footstep_plan_t::STATUS_START_OFF_TERRAIN, "empty");
+
+    // A goal 1 km away.
+    let p = answer(&mut node, &request("flat", [1000.0, 0.0, 0.0]));
+    assert_failure(&p, footstep_plan_t::STATUS_NO_PATH, "away");
+
+    // A goal beyond the edge of the 40 m ground, within max_steps.
+    let mut m = request("flat", [10.0, 25.0, 0.0]);
+    m.parameters.max_steps = 200;
+    let p = answer(&mut node, &m);
+    assert_failure(&p, footstep_plan_t::STATUS_GOAL_OFF_TERRAIN, "no terrain");
+
+    // The start off the terrain: feet 0.5 m above the ground.
+    let mut m = request("flat", [1.0, 0.0, 0.0]);
+    m.start_feet[0].translation.z = 0.5;
+    let p = answer(&mut node, &m);
+    assert_failure(
+        &p,
+        footstep_plan_t::STATUS_START_OFF_TERRAIN,
+        "off the terrain",
+    );
+
+    // Bad parameters.
+    let mut m = request("flat", [1.0, 0.0, 0.0]);
+    m.parameters.max_step_length = -0.3;
+    let p = answer(&mut node, &m);
+    assert_failure(
+        &p,
+        footstep_plan_t::STATUS_BAD_PARAMETERS,
+        "max_step_length",
+    );
+    let mut m = request("flat", [1.0, 0.0, 0.0]);
+    m.parameters.min_step_width = 0.5;
+    let p = answer(&mut node, &m);
+    assert_failure(&p, footstep_plan_t::STATUS_BAD_PARAMETERS, "min_step_width");
+    let mut m = request("flat", [1.0, 0.0, 0.0]);
+    m.parameters.time_budget = f64::NAN;
+    let p = answer(&mut node, &m);
+    assert_failure(&p, footstep_plan_t::STATUS_BAD_PARAMETERS, "time_budget");
+
+    // Bad fields: a zero quaternion, an unknown mode, an unknown terrain source.
+    let mut m = request("flat", [1.0, 0.0, 0.0]);
+    m.start_feet[1].rotation.w = 0.0;
+    let p = answer(&mut node, &m);
+    assert_failure(&p, footstep_plan_t::STATUS_BAD_REQUEST, "quaternion");
+    let mut m = request("flat", [1.0, 0.0, 0.0]);
+    m.mode = 9;
+    assert_failure(
+        &answer(&mut node, &m),
+        footstep_plan_t::STATUS_BAD_REQUEST,
+        "mode",
+    );
+    let mut m = request("flat", [1.0, 0.0, 0.0]);
+    m.terrain_source = 5;
+    assert_failure(
+        &answer(&mut node, &m),
+        footstep_plan_t::STATUS_BAD_REQUEST,
+        "terrain_source",
+    );
+
+    // The map's terrain before any map arrived.
+    let mut m = request("flat", [1.0, 0.0, 0.0]);
+    m.terrain_source = footstep_plan_request_t::TERRAIN_FROM_MAP;
+    assert_failure(
+        &answer(&mut node, &m),
+        footstep_plan_t::STATUS_BAD_REQUEST,
+        "terrain_map",
+    );
+
+    // Still serving: a good request plans, on the inline terrain and on a map.
+    let p = answer(&mut node, &good);
+    assert_eq!(p.status, footstep_plan_t::STATUS_OK, "{}", p.reason);
+    assert!(p.num_steps > 4);
+    let s = scenario::embedded("lines").unwrap();
+    node.on_terrain_map(&to_terrain_map(&s.terrain, 5, 3).encode().unwrap())
+        .unwrap();
+    assert!(node.on_terrain_map(&[1, 2, 3]).is_err());
+    assert_eq!(node.map_id(), Some(3));
+    let mut m = good.clone();
+    m.terrain_source = footstep_plan_request_t::TERRAIN_FROM_MAP;
+    m.terrain = Default::default();
+    let p = answer(&mut node, &m);
+    assert_eq!(p.status, footstep_plan_t::STATUS_OK, "{}", p.reason);
+    // Every answer round-trips through the wire format.
+    let back = footstep_plan_t::decode(&p.encode().unwrap()).unwrap();
+    assert_eq!(back, p);
+    assert!(node.counters.requests >= 18 && node.counters.decode_errors >= 3);
+}
+
+#[test]
+fn an_exhausted_time_budget_gives_the_best_partial_plan() {
+    let s = scenario::embedded("random-lines").unwrap();
+    let req = request_for_scenario(&s, 1).unwrap();
+    let params = PlannerParameters {
+        time_budget: 0.002,
+        ..Default::default()
+    };
+    let p = plan(&req, &s.geometry(), &params);
+    assert_eq!(p.status, PlanStatus::Timeout, "{}", p.reason);
+    assert!(p.reason.contains("time budget"), "{}", p.reason);
+    assert!(p.planning_time < 0.05, "{}", p.planning_time);
+    // The partial steps are as good as a full plan's: all feasible.
+    assert!(p.steps.iter().all(|st| st.feasible));
+}
+
+#[test]
+fn max_steps_gives_a_partial_plan_that_gets_closer() {
+    // `lines` takes 9 steps; the distance alone allows 8.
+    let s = scenario::embedded("lines").unwrap();
+    let req = request_for_scenario(&s, 1).unwrap();
+    let params = PlannerParameters {
+        max_steps: 8,
+        ..Default::default()
+    };
+    let p = plan(&req, &s.geometry(), &params);
+    assert_eq!(p.status, PlanStatus::Partial, "{}", p.reason);
+    assert!(p.reason.contains("max_steps"), "{}", p.reason);
+    assert!(!p.steps.is_empty() && p.steps.len() <= 8);
+    let x_last = p.steps.last().unwrap().pose.x;
+    assert!(
+        x_last > 2.0,
+        "the partial plan walks towards the goal: {x_last}"
+    );
+    // A goal the distance alone rules out is refused at once.
+    let p = plan(
+        &req,
+        &s.geometry(),
+        &PlannerParameters {
+            max_steps: 3,
+            ..Default::default()
+        },
+    );
+    assert_eq!(p.status, PlanStatus::NoPath, "{}", p.reason);
+}
+
+#[test]
+fn operator_steps_are_snapped_and_every_infeasible_one_says_why() {
+    let s = scenario::embedded("lines").unwrap();
+    let t = s.geometry();
+    let params = PlannerParameters::default();
+    let req = request_for_scenario(&s, 1).unwrap();
+    // The planner's own plan, given back as operator steps without heights, checks out.
+    let planned = plan(&req, &t, &params);
+    assert_eq!(planned.status, PlanStatus::Ok);
+    let steps: Vec<OperatorStep> = planned
+        .steps
+        .iter()
+        .map(|st| OperatorStep {
+            side: st.side,
+            x: st.pose.x,
+            y: st.pose.y,
+            yaw: st.pose.yaw,
+        })
+        .collect();
+    let check = plan(
+        &planner::PlanRequest {
+            task: Task::CheckSteps(steps.clone()),
+            ..req.clone()
+        },
+        &t,
+        &params,
+    );
+    assert_eq!(check.status, PlanStatus::Ok, "{}", check.reason);
+    for (a, b) in check.steps.iter().zip(&planned.steps) {
+        assert!(
+            (a.pose.z - b.pose.z).abs() < 1e-9,
+            "snapped to the same height"
+        );
+        assert_eq!(a.foothold.kind, b.foothold.kind);
+    }
+    // Break three steps: one into the pit between the rows, one far too
+    // long, one crossing under the other foot.
+    let mut bad = steps.clone();
+    bad[2].y = 0.0; // wedged between the rows
+    bad[4].x += 0.8;
+    let crossing = OperatorStep {
+        side: Side::Left,
+        x: bad[6].x,
+        y: -0.4,
+        yaw: 0.0,
+    };
+    bad[6] = crossing;
+    let check = plan(
+        &planner::PlanRequest {
+            task: Task::CheckSteps(bad),
+            ..req
+        },
+        &t,
+        &params,
+    );
+    assert_eq!(check.status, PlanStatus::InfeasibleSteps);
+    let infeasible: Vec<usize> = check
+        .steps
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| !s.feasible)
+        .map(|(i, _)| i)
+        .collect();
+    assert!(
+        infeasible.contains(&2) && infeasible.contains(&4) && infeasible.contains(&6),
+        "{infeasible:?}"
+    );
+    assert!(
+        check.steps[2].reason.contains("gap") || check.steps[2].reason.contains("rests on"),
+        "{}",
+        check.steps[2].reason
+    );
+    assert!(
+        check.steps[4].reason.contains("max_step_length"),
+        "{}",
+        check.steps[4].reason
+    );
+    assert!(
+        check.steps[6].reason.contains("min_step_width"),
+        "{}",
+        check.steps[6].reason
+    );
+    for i in [0, 1] {
+        assert!(check.steps[i].feasible && check.steps[i].reason.is_empty());
+    }
+    assert!(
+        check.reason.contains("step 2")
+            && check.reason.contains("step 4")
+            && check.reason.contains("step 6"),
+        "{}",
+        check.reason
+    );
+}
+
+#[test]
+fn parameters_survive_the_message_and_zero_means_default() {
+    let p = PlannerParameters {
+        max_step_length: 0.3,
+        time_budget: 0.2,
+        max_steps: 20,
+        ..Default::default()
+    };
+    let back = planner::io::parameters_from_msg(&parameters_to_msg(&p)).unwrap();
+    assert_eq!(back, p);
+    let d = planner::io::parameters_from_msg(&Default::default()).unwrap();
+    assert_eq!(d, PlannerParameters::default());
+    let _ = FootPose::new(0.0, 0.0, 0.0, 0.0);
+}
