@@ -7,7 +7,12 @@
 //! - `polygon`: fixed-capacity convex polygons for all of the above.
 
 pub mod balance;
+pub mod core;
 pub mod foothold;
+pub mod io;
+pub mod messages;
 pub mod polygon;
+pub mod robot_state;
+pub mod whole_body;
 pub mod walking;
 pub mod wbc;

@@ -74,8 +74,8 @@ pub struct WalkingOutput {
     pub support_polygon: ConvexPolygon,
     /// Unit direction of travel (zero when standing).
     pub motion_direction: Vector2<f64>,
-    /// A foot landed this tick.
-    pub touchdown: Option<Side>,
+    /// The step whose foot landed this tick.
+    pub touchdown: Option<Footstep>,
     /// The plan was walked to the end this tick.
     pub plan_finished: bool,
 }
@@ -286,7 +286,7 @@ impl Walking {
                 let loaded = feet[s.side.index()].fz > self.settings.touchdown_force;
                 let overrun = t_phase > s.swing_time + self.settings.max_swing_overrun;
                 if (phase >= self.settings.touchdown_min_phase && loaded) || overrun {
-                    touchdown = Some(s.side);
+                    touchdown = Some(s);
                     self.swing = None;
                     self.planted[s.side.index()] = feet[s.side.index()].sole_pose;
                     self.footholds[s.side.index()] = s.foothold;
@@ -460,8 +460,8 @@ mod tests {
                     feet[side.index()].fz = 900.0;
                 }
             }
-            if let Some(side) = out.touchdown {
-                touchdowns.push(side);
+            if let Some(step) = out.touchdown {
+                touchdowns.push(step.side);
                 swing_start = None;
             }
             finished |= out.plan_finished;

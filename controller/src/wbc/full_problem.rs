@@ -53,13 +53,11 @@ pub(crate) struct FullProblem {
 }
 
 impl FullProblem {
-    /// `dense_hessian` stores the whole upper triangle of P (the naive dense problem);
-    /// otherwise only the v̇ and ρ diagonal blocks, which are all P can have.
-    pub fn new(shape: FullShape, dense_hessian: bool) -> Self {
+    /// P holds the upper triangles of the v̇ and ρ diagonal blocks, which is all of H that
+    /// can be nonzero (and what a CSC matrix built from the dense H keeps).
+    pub fn new(shape: FullShape) -> Self {
         let (nv, n, n_eq) = (shape.nv, shape.n(), shape.n_eq);
-        let p_pattern = CscPattern::from_fn(n, n, |r, c| {
-            r <= c && (dense_hessian || (r < nv) == (c < nv))
-        });
+        let p_pattern = CscPattern::from_fn(n, n, |r, c| r <= c && (r < nv) == (c < nv));
         let n_upper = shape.n_upper();
         let a_pattern = CscPattern::from_fn(shape.m(), n, |r, c| {
             if r < n_eq {

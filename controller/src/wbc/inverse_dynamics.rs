@@ -3,23 +3,24 @@
 //! The floating-base rows of τ are returned too: they are ≈ 0 when v̇ and the forces are
 //! consistent with the dynamics, which is a check on the whole chain.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Dim, Dyn, Matrix, RawStorage};
 
 use super::error::{check_finite, WbcError};
 
 /// One contact: its Jacobian (rows × nv, e.g. 3 for a point force, 6 for a wrench in the
-/// Jacobian's frame convention) and the force or wrench it applies to the robot.
-pub struct ContactForce<'a> {
-    pub jacobian: &'a DMatrix<f64>,
+/// Jacobian's frame convention) and the force or wrench it applies to the robot. Any
+/// nalgebra matrix with nv columns works (`DMatrix`, the model crate's `Matrix6xX`).
+pub struct ContactForce<'a, R: Dim, S: RawStorage<f64, R, Dyn>> {
+    pub jacobian: &'a Matrix<f64, R, Dyn, S>,
     pub force: &'a [f64],
 }
 
 /// Writes τ (nv) = M v̇ + h − Σ Jᵀ f. Allocation free.
-pub fn inverse_dynamics(
+pub fn inverse_dynamics<R: Dim, S: RawStorage<f64, R, Dyn>>(
     mass_matrix: &DMatrix<f64>,
     bias: &DVector<f64>,
     vdot: &DVector<f64>,
-    contacts: &[ContactForce<'_>],
+    contacts: &[ContactForce<'_, R, S>],
     tau: &mut DVector<f64>,
 ) -> Result<(), WbcError> {
     let nv = vdot.len();

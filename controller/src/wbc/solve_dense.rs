@@ -1,5 +1,6 @@
-//! Solve path (a): the full [v̇; ρ] QP with a dense Hessian and clarabel's default
-//! settings, set up from scratch every call. The simple baseline the faster paths are
+//! Solve path (a): the full [v̇; ρ] QP as given (P = H's upper triangle without its
+//! structurally zero v̇–ρ block) with clarabel's default settings, set up from scratch
+//! every call. The simple baseline the faster paths are
 //! checked and timed against; it allocates on every call.
 
 use std::time::Instant;
@@ -29,7 +30,7 @@ impl DenseSolve {
     pub fn solve(&mut self, qp: &WbcQp) -> Result<&QpSolution, WbcError> {
         let start = Instant::now();
         qp.validate()?;
-        let mut problem = FullProblem::new(FullShape::of(qp), true);
+        let mut problem = FullProblem::new(FullShape::of(qp));
         problem.fill(qp);
         let p = problem.p_pattern.to_csc(&problem.p_val);
         let a = problem.a_pattern.to_csc(&problem.a_val);
@@ -40,7 +41,9 @@ impl DenseSolve {
         let mut solver =
             DefaultSolver::new(&p, &problem.q, &a, &problem.b, &problem.cones, settings)
                 .map_err(|e| WbcError::Setup(e.to_string()))?;
+        let t_solve = Instant::now();
         solver.solve();
+        let clarabel_time_s = t_solve.elapsed().as_secs_f64();
         let s = &solver.solution;
         let (nv, nrho) = (qp.nv(), qp.nrho());
         if self.solution.vdot.len() != nv || self.solution.rho.len() != nrho {
@@ -60,7 +63,7 @@ impl DenseSolve {
         out.iterations = s.iterations;
         out.solves = 1;
         out.active_vdot_bounds = 0;
-        out.clarabel_time_s = s.solve_time;
+        out.clarabel_time_s = clarabel_time_s;
         out.total_time_s = start.elapsed().as_secs_f64();
         debug_assert!(matches!(
             out.status,

@@ -357,11 +357,12 @@ impl ReducedSolve {
                 }
             }
             let solver = self.solver.as_mut().expect("set above");
+            let t_solve = Instant::now();
             solver.solve();
+            out.clarabel_time_s += t_solve.elapsed().as_secs_f64();
             let s = &solver.solution;
             out.solves += 1;
             out.iterations += s.iterations;
-            out.clarabel_time_s += s.solve_time;
             out.status = s.status;
             accept_solution(
                 s.status,

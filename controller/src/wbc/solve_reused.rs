@@ -51,7 +51,7 @@ impl ReusedSolve {
             self.problem.as_ref().is_none_or(|p| p.shape != shape) || self.solver.is_none();
         if rebuild {
             self.solver = None;
-            self.problem = Some(FullProblem::new(shape, false));
+            self.problem = Some(FullProblem::new(shape));
             self.solution = QpSolution::zeros(shape.nv, shape.nrho);
         }
         let problem = self.problem.as_mut().expect("set above");
@@ -78,7 +78,9 @@ impl ReusedSolve {
             solver.update_A(&problem.a_val).map_err(update)?;
             solver.update_b(&problem.b).map_err(update)?;
         }
+        let t_solve = Instant::now();
         solver.solve();
+        let clarabel_time_s = t_solve.elapsed().as_secs_f64();
         let s = &solver.solution;
         accept_solution(
             s.status,
@@ -95,7 +97,7 @@ impl ReusedSolve {
         out.iterations = s.iterations;
         out.solves = 1;
         out.active_vdot_bounds = 0;
-        out.clarabel_time_s = s.solve_time;
+        out.clarabel_time_s = clarabel_time_s;
         out.total_time_s = start.elapsed().as_secs_f64();
         Ok(&self.solution)
     }

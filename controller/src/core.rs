@@ -1,0 +1,451 @@
+//! The controller's pure step: robot state in, joint command and status out, no sockets.
+//!
+//! Per tick: the model pass, the walking state machine, foothold estimation, the ICP
+//! feedback law, the whole-body QP and inverse dynamics. A failed or non-finite tick
+//! never reaches the robot: the last good command is held for a few ticks, then the
+//! controller drops to safe damping (DESIGN §4).
+
+use crate::balance::cmp_law::{CmpLaw, CmpLawInput, CmpLawSettings};
+use crate::foothold::{FootMeasurement, FootholdEstimator, FootholdEstimatorSettings};
+use crate::polygon::ConvexPolygon;
+use crate::robot_state::RobotState;
+use crate::walking::{
+    check_plan, FootSense, FootholdKind, Footstep, Phase, PlanCheckSettings, PlanRejection, Side, Walking,
+    WalkingOutput, WalkingSettings,
+};
+use crate::wbc::{MomentumWeight, WbcError, WbcSettings};
+use crate::whole_body::{Kinematics, WholeBodyController, WholeBodyDesired, WholeBodyGains};
+use model::atlas::{CONTACT_POINTS_SOLE, NUM_JOINTS};
+use nalgebra::{Isometry3, Vector2, Vector3};
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SafetySettings {
+    /// Ticks a failed solve may hold the last good command before safe damping.
+    pub hold_ticks: u32,
+    /// Safe damping gain per joint, as a fraction of its effort limit [N m s/rad per N m].
+    pub damping_per_effort: f64,
+    /// A measured CoM this far below its nominal height means a fall: stop walking [m].
+    pub fall_height_drop: f64,
+}
+
+impl Default for SafetySettings {
+    fn default() -> Self {
+        Self { hold_ticks: 20, damping_per_effort: 0.1, fall_height_drop: 0.35 }
+    }
+}
+
+/// Everything tunable, from defaults with named overrides (TOML through serde).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct ControllerSettings {
+    pub wbc: WbcSettings,
+    pub gains: WholeBodyGains,
+    pub walking: WalkingSettings,
+    pub cmp: CmpLawSettings,
+    pub plan_check: PlanCheckSettings,
+    pub safety: SafetySettings,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// The QP drives the robot.
+    Active,
+    /// The last solve failed: holding the last good command.
+    Hold,
+    /// Joint damping only, until inputs are good again and the robot is re-initialised.
+    SafeDamping,
+}
+
+/// The command for the 30 joints, before it becomes an ATLAS_COMMAND.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointCommand {
+    pub effort: [f64; NUM_JOINTS],
+    pub velocity: [f64; NUM_JOINTS],
+    pub k_qd_p: [f64; NUM_JOINTS],
+    /// Whether `effort` is applied (ff_f_d = 1) or not (damping mode).
+    pub feed_forward: bool,
+}
+
+impl JointCommand {
+    pub fn damping(gains: &[f64; NUM_JOINTS]) -> Self {
+        Self { effort: [0.0; NUM_JOINTS], velocity: [0.0; NUM_JOINTS], k_qd_p: *gains, feed_forward: false }
+    }
+
+    pub fn is_finite(&self) -> bool {
+        self.effort.iter().chain(self.velocity.iter()).chain(self.k_qd_p.iter()).all(|v| v.is_finite())
+    }
+}
+
+/// Event counters, reported in CONTROLLER_STATUS.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    pub ticks: i64,
+    pub qp_failures: i64,
+    pub nonfinite_rejected: i64,
+    pub stale_state_events: i64,
+    pub safe_mode_entries: i64,
+    pub plans_accepted: i64,
+    pub plans_rejected: i64,
+}
+
+/// What one tick produced, for the status message and the tests.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TickReport {
+    pub icp: Vector2<f64>,
+    pub icp_desired: Vector2<f64>,
+    pub cmp_desired: Vector2<f64>,
+    pub cmp_qp: Vector2<f64>,
+    pub cop_world: Vector2<f64>,
+    /// The CoP the QP's contact forces put on the ground (world x, y).
+    pub cop_qp_world: Vector2<f64>,
+    pub com: Vector3<f64>,
+    pub com_velocity: Vector3<f64>,
+    pub qp_ok: bool,
+    pub qp_iterations: u32,
+    pub qp_solve_us: f64,
+    pub lunging: bool,
+    pub momentum_weight: [f64; 3],
+    pub cop_desired_sole: [Option<Vector2<f64>>; 2],
+}
+
+pub struct ControllerCore {
+    pub settings: ControllerSettings,
+    whole_body: WholeBodyController,
+    cmp_law: CmpLaw,
+    walking: Option<Walking>,
+    footholds: [FootholdEstimator; 2],
+    full_sole: ConvexPolygon,
+    com_height: f64,
+    yaw: f64,
+    mode: Mode,
+    failed_ticks: u32,
+    last_good: Option<JointCommand>,
+    damping: [f64; NUM_JOINTS],
+    cop_desired_last: [Vector2<f64>; 2],
+    kinematics: Option<Kinematics>,
+    last_output: Option<WalkingOutput>,
+    pub counters: Counters,
+    pub last_rejection: String,
+    pub last_error: String,
+    pub report: TickReport,
+    plan_id: i64,
+    last_time: f64,
+}
+
+fn full_sole() -> ConvexPolygon {
+    let pts = CONTACT_POINTS_SOLE.map(|p| Vector2::new(p[0], p[1]));
+    ConvexPolygon::hull(&pts)
+}
+
+fn yaw_of(p: &Isometry3<f64>) -> f64 {
+    p.rotation.euler_angles().2
+}
+
+fn mean_yaw(a: f64, b: f64) -> f64 {
+    let d = (b - a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
+    a + d / 2.0
+}
+
+impl ControllerCore {
+    pub fn new(settings: ControllerSettings) -> Result<Self, WbcError> {
+        let whole_body = WholeBodyController::new(settings.gains.clone(), settings.wbc.clone())?;
+        let mut damping = [0.0; NUM_JOINTS];
+        for (d, e) in damping.iter_mut().zip(whole_body.effort_limits()) {
+            *d = settings.safety.damping_per_effort * e;
+        }
+        let sole = full_sole();
+        Ok(Self {
+            cmp_law: CmpLaw::new(settings.cmp),
+            whole_body,
+            walking: None,
+            footholds: [
+                FootholdEstimator::new(FootholdEstimatorSettings::default(), sole),
+                FootholdEstimator::new(FootholdEstimatorSettings::default(), sole),
+            ],
+            full_sole: sole,
+            com_height: 0.0,
+            yaw: 0.0,
+            mode: Mode::Active,
+            failed_ticks: 0,
+            last_good: None,
+            damping,
+            cop_desired_last: [Vector2::zeros(); 2],
+            kinematics: None,
+            last_output: None,
+            counters: Counters::default(),
+            last_rejection: String::new(),
+            last_error: String::new(),
+            report: TickReport::default(),
+            plan_id: 0,
+            last_time: f64::NAN,
+            settings,
+        })
+    }
+
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    pub fn walking(&self) -> Option<&Walking> {
+        self.walking.as_ref()
+    }
+
+    pub fn footholds(&self) -> &[FootholdEstimator; 2] {
+        &self.footholds
+    }
+
+    pub fn kinematics(&self) -> Option<&Kinematics> {
+        self.kinematics.as_ref()
+    }
+
+    pub fn last_walking_output(&self) -> Option<&WalkingOutput> {
+        self.last_output.as_ref()
+    }
+
+    pub fn plan_id(&self) -> i64 {
+        self.plan_id
+    }
+
+    pub fn damping_command(&self) -> JointCommand {
+        JointCommand::damping(&self.damping)
+    }
+
+    /// Inputs stopped or became unusable: go to safe damping now.
+    pub fn enter_safe_mode(&mut self, reason: &str, stale: bool) {
+        if stale {
+            self.counters.stale_state_events += 1;
+        }
+        if self.mode != Mode::SafeDamping {
+            self.counters.safe_mode_entries += 1;
+            self.mode = Mode::SafeDamping;
+        }
+        self.last_error = reason.to_string();
+    }
+
+    /// Check a committed plan against the current stance, and start walking it.
+    pub fn commit_plan(
+        &mut self,
+        plan_id: i64,
+        plan_time: f64,
+        start_feet: &[Isometry3<f64>; 2],
+        steps: Vec<Footstep>,
+    ) -> Result<(), PlanRejection> {
+        let result = self.try_commit(plan_time, start_feet, steps);
+        match &result {
+            Ok(()) => {
+                self.counters.plans_accepted += 1;
+                self.plan_id = plan_id;
+                self.last_rejection.clear();
+            }
+            Err(e) => {
+                self.counters.plans_rejected += 1;
+                self.last_rejection = e.to_string();
+            }
+        }
+        result
+    }
+
+    fn try_commit(&mut self, plan_time: f64, start_feet: &[Isometry3<f64>; 2], steps: Vec<Footstep>) -> Result<(), PlanRejection> {
+        if self.mode != Mode::Active {
+            return Err(PlanRejection::Busy("in a safe mode"));
+        }
+        let (Some(kin), Some(walking)) = (self.kinematics, self.walking.as_mut()) else {
+            return Err(PlanRejection::Busy("no robot state yet"));
+        };
+        if !walking.is_standing() {
+            return Err(PlanRejection::Busy("walking"));
+        }
+        let age = self.last_time - plan_time;
+        check_plan(&self.settings.plan_check, age, start_feet, &kin.sole_pose, &steps)?;
+        walking.start_plan(steps, self.last_time);
+        Ok(())
+    }
+
+    pub fn stop_walking(&mut self) {
+        if let Some(w) = self.walking.as_mut() {
+            w.request_stop();
+        }
+    }
+
+    /// One control tick.
+    pub fn step(&mut self, state: &RobotState) -> JointCommand {
+        self.counters.ticks += 1;
+        self.last_time = state.time;
+        if self.mode == Mode::SafeDamping {
+            // Recover only by re-initialising from the measured state: stand where we are.
+            self.walking = None;
+            self.mode = Mode::Active;
+            self.whole_body.reset_integrators(state);
+        }
+        match self.active_tick(state) {
+            Ok(cmd) if cmd.is_finite() => {
+                self.failed_ticks = 0;
+                self.mode = Mode::Active;
+                self.last_good = Some(cmd);
+                self.report.qp_ok = true;
+                cmd
+            }
+            Ok(_) => {
+                self.counters.nonfinite_rejected += 1;
+                self.fail("non-finite command rejected".into())
+            }
+            Err(e) => {
+                self.counters.qp_failures += 1;
+                self.fail(e.to_string())
+            }
+        }
+    }
+
+    fn fail(&mut self, reason: String) -> JointCommand {
+        self.report.qp_ok = false;
+        self.last_error = reason;
+        self.failed_ticks += 1;
+        match self.last_good {
+            Some(cmd) if self.failed_ticks <= self.settings.safety.hold_ticks => {
+                self.mode = Mode::Hold;
+                cmd
+            }
+            _ => {
+                if self.mode != Mode::SafeDamping {
+                    self.counters.safe_mode_entries += 1;
+                }
+                self.mode = Mode::SafeDamping;
+                self.damping_command()
+            }
+        }
+    }
+
+    fn active_tick(&mut self, state: &RobotState) -> Result<JointCommand, WbcError> {
+        let kin = self.whole_body.update_kinematics(state)?;
+        self.kinematics = Some(kin);
+        let time = state.time;
+        let feet = [
+            FootSense { sole_pose: kin.sole_pose[0], fz: state.feet[0].fz },
+            FootSense { sole_pose: kin.sole_pose[1], fz: state.feet[1].fz },
+        ];
+        if self.walking.is_none() {
+            self.com_height = kin.com.z;
+            self.yaw = mean_yaw(yaw_of(&kin.sole_pose[0]), yaw_of(&kin.sole_pose[1]));
+            for f in self.footholds.iter_mut() {
+                f.touchdown(time, None, false);
+            }
+            self.walking = Some(Walking::new(self.settings.walking, &feet, [self.full_sole, self.full_sole], time));
+        }
+        let walking = self.walking.as_mut().expect("initialised above");
+        let out = walking.step(time, &feet);
+        if let Some(step) = out.touchdown {
+            let expected = (!step.foothold.is_empty()).then_some((&step.foothold, step.foothold_kind));
+            self.footholds[step.side.index()].touchdown(time, expected, step.explore);
+        }
+        // Foothold estimation on the feet in contact.
+        let dt = self.settings.wbc.dt;
+        for side in 0..2 {
+            if !out.in_contact[side] {
+                continue;
+            }
+            let Some(cop) = state.feet[side].cop_sole else { continue };
+            let m = FootMeasurement {
+                cop_sole: cop,
+                fz: state.feet[side].fz,
+                omega_world: kin.sole_angular_velocity[side],
+                sole_orientation: kin.sole_pose[side].rotation,
+                ground_normal_world: Vector3::z(),
+            };
+            let u = self.footholds[side].update(time, dt, &m, &self.cop_desired_last[side]);
+            if u.cropped || self.footholds[side].foothold() != &walking.footholds()[side] {
+                walking.set_foothold(Side::from_index(side), *self.footholds[side].foothold());
+            }
+            self.report.cop_desired_sole[side] = u.cop_desired;
+        }
+        // ICP feedback.
+        let omega0 = self.settings.walking.omega0;
+        let icp = kin.com.xy() + kin.com_velocity.xy() / omega0;
+        let cmp = self.cmp_law.evaluate(&CmpLawInput {
+            icp,
+            icp_desired: out.icp.icp,
+            icp_velocity_desired: out.icp.icp_velocity,
+            com: kin.com,
+            omega0,
+            mass: kin.mass,
+            gravity: 9.81,
+            motion_direction: out.motion_direction,
+            support: &out.support_polygon,
+            lunging: false,
+        });
+        if matches!(out.phase, Phase::Standing) {
+            self.yaw = mean_yaw(yaw_of(&walking.planted()[0]), yaw_of(&walking.planted()[1]));
+        } else if let Some((side, s)) = out.swing {
+            let stance = walking.planted()[side.other().index()];
+            self.yaw = mean_yaw(yaw_of(&stance), s.orientation.euler_angles().2);
+        }
+        let mut cop_desired = [None; 2];
+        for side in 0..2 {
+            cop_desired[side] = self.report.cop_desired_sole[side];
+            if out.phase != Phase::Standing && !self.footholds[side].is_exploring() {
+                cop_desired[side] = None;
+            }
+        }
+        let desired = WholeBodyDesired {
+            in_contact: out.in_contact,
+            contact_points_sole: [self.footholds[0].contact_points(), self.footholds[1].contact_points()],
+            cop_desired_sole: cop_desired,
+            swing: out.swing,
+            momentum_rate_xy: cmp.linear_momentum_rate.xy(),
+            momentum_weight: MomentumWeight::Normal,
+            com_height: self.com_height,
+            yaw: self.yaw,
+        };
+        let wb = self.whole_body.solve(state, &desired)?;
+        for side in 0..2 {
+            self.cop_desired_last[side] = cop_desired[side].or(wb.cop_qp_sole[side]).unwrap_or_default();
+        }
+        let mut cop_world = Vector2::zeros();
+        let mut fz = 0.0;
+        for side in 0..2 {
+            if let Some(c) = state.feet[side].cop_sole {
+                let p = kin.sole_pose[side] * nalgebra::Point3::new(c.x, c.y, 0.0);
+                cop_world += p.coords.xy() * state.feet[side].fz;
+                fz += state.feet[side].fz;
+            }
+        }
+        let mut cop_qp = Vector2::zeros();
+        let mut fz_qp = 0.0;
+        for side in 0..2 {
+            if let Some(c) = wb.cop_qp_sole[side] {
+                let p = kin.sole_pose[side] * nalgebra::Point3::new(c.x, c.y, 0.0);
+                cop_qp += p.coords.xy() * wb.normal_force_qp[side];
+                fz_qp += wb.normal_force_qp[side];
+            }
+        }
+        self.report = TickReport {
+            cop_qp_world: if fz_qp > 0.0 { cop_qp / fz_qp } else { Vector2::zeros() },
+            icp,
+            icp_desired: out.icp.icp,
+            cmp_desired: cmp.cmp_desired,
+            cmp_qp: wb.cmp_qp,
+            cop_world: if fz > 0.0 { cop_world / fz } else { Vector2::zeros() },
+            com: kin.com,
+            com_velocity: kin.com_velocity,
+            qp_ok: true,
+            qp_iterations: wb.qp_iterations,
+            qp_solve_us: wb.qp_solve_us,
+            lunging: false,
+            momentum_weight: self.settings.wbc.momentum_weight,
+            cop_desired_sole: cop_desired,
+        };
+        self.last_output = Some(out);
+        Ok(JointCommand {
+            effort: wb.tau_joints,
+            velocity: wb.qd_desired,
+            k_qd_p: wb.velocity_gain,
+            feed_forward: true,
+        })
+    }
+
+    /// Footholds the controller currently uses, sole frame, with their plan kind.
+    pub fn foothold_kind(&self, side: Side) -> FootholdKind {
+        self.footholds[side.index()].kind()
+    }
+}

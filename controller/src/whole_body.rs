@@ -1,0 +1,479 @@
+//! From the robot state and this tick's desireds to joint torques: the model pass, the
+//! motion tasks (swing/support feet, pelvis and chest orientation, arm and neck
+//! posture), one QP solve and inverse dynamics (paper §II; DESIGN §4).
+//!
+//! The model and every workspace are set up once in `new`; a tick allocates nothing.
+
+use crate::robot_state::RobotState;
+use crate::walking::{Side, SwingSample};
+use crate::wbc::inverse_dynamics::ContactForce;
+use crate::wbc::{
+    inverse_dynamics, FootContact, JointLimits, MomentumWeight, MotionTask, TaskKind, WbcError,
+    WbcInput, WbcSettings, WbcSolution, WholeBodyQp,
+};
+use model::atlas::{self, JOINT_NAMES, NUM_JOINTS};
+use model::frames::ReferenceFrame;
+use model::nalgebra::Matrix6xX;
+use model::{Data, Model};
+use nalgebra::{DMatrix, DVector, Isometry3, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3, Vector6};
+use serde::{Deserialize, Serialize};
+
+/// PD gains of the motion tasks and the joint-level feedback.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WholeBodyGains {
+    pub swing_kp_linear: f64,
+    pub swing_kd_linear: f64,
+    pub swing_kp_angular: f64,
+    pub swing_kd_angular: f64,
+    /// Damping of a support foot's residual motion [1/s].
+    pub support_kd: f64,
+    pub pelvis_kp: f64,
+    pub pelvis_kd: f64,
+    pub chest_kp: f64,
+    pub chest_kd: f64,
+    pub posture_kp: f64,
+    pub posture_kd: f64,
+    /// CoM height: ḣ_z = m (kp (z_d − z) − kd ż).
+    pub height_kp: f64,
+    pub height_kd: f64,
+    /// Velocity feedback on integrated desired accelerations [N m s/rad] (paper ref [12]):
+    /// legs and back, arms, neck and the ankles.
+    pub velocity_feedback_legs: f64,
+    pub velocity_feedback_ankles: f64,
+    pub velocity_feedback_arms: f64,
+    /// Per-tick leak of the integrated desired velocity towards the measured one.
+    pub velocity_integration_leak: f64,
+}
+
+impl Default for WholeBodyGains {
+    fn default() -> Self {
+        Self {
+            swing_kp_linear: 150.0,
+            swing_kd_linear: 25.0,
+            swing_kp_angular: 100.0,
+            swing_kd_angular: 20.0,
+            support_kd: 10.0,
+            pelvis_kp: 100.0,
+            pelvis_kd: 20.0,
+            chest_kp: 100.0,
+            chest_kd: 20.0,
+            posture_kp: 50.0,
+            posture_kd: 14.0,
+            height_kp: 40.0,
+            height_kd: 12.0,
+            velocity_feedback_legs: 10.0,
+            velocity_feedback_ankles: 2.0,
+            velocity_feedback_arms: 2.0,
+            velocity_integration_leak: 0.02,
+        }
+    }
+}
+
+/// Nominal joint posture for the arms and neck (arms down beside the body).
+pub fn nominal_posture() -> [f64; NUM_JOINTS] {
+    let mut q = [0.0; NUM_JOINTS];
+    for (j, name) in JOINT_NAMES.iter().enumerate() {
+        q[j] = match *name {
+            "l_arm_shx" => -1.3,
+            "r_arm_shx" => 1.3,
+            "l_arm_elx" => 0.5,
+            "r_arm_elx" => -0.5,
+            "l_arm_ely" | "r_arm_ely" => 1.8,
+            "l_leg_hpy" | "r_leg_hpy" => -0.4,
+            "l_leg_kny" | "r_leg_kny" => 0.8,
+            "l_leg_aky" | "r_leg_aky" => -0.4,
+            _ => 0.0,
+        };
+    }
+    q
+}
+
+fn is_posture_joint(name: &str) -> bool {
+    name.contains("_arm_") || name == "neck_ry"
+}
+
+/// What the robot's kinematics are this tick, for the walking and balance layers.
+#[derive(Clone, Copy, Debug)]
+pub struct Kinematics {
+    pub com: Vector3<f64>,
+    pub com_velocity: Vector3<f64>,
+    pub mass: f64,
+    pub sole_pose: [Isometry3<f64>; 2],
+    /// Sole frame origin velocity and angular velocity, world axes.
+    pub sole_linear_velocity: [Vector3<f64>; 2],
+    pub sole_angular_velocity: [Vector3<f64>; 2],
+    pub pelvis_rotation: UnitQuaternion<f64>,
+}
+
+/// This tick's desireds from walking, balance and foothold estimation.
+#[derive(Clone, Copy, Debug)]
+pub struct WholeBodyDesired {
+    pub in_contact: [bool; 2],
+    /// The 4 contact points of each foot (sole frame).
+    pub contact_points_sole: [[Vector2<f64>; 4]; 2],
+    pub cop_desired_sole: [Option<Vector2<f64>>; 2],
+    pub swing: Option<(Side, SwingSample)>,
+    /// Desired linear momentum rate, x and y from the CMP law [N]; z from the height law.
+    pub momentum_rate_xy: Vector2<f64>,
+    pub momentum_weight: MomentumWeight,
+    pub com_height: f64,
+    /// Heading of the pelvis and chest [rad].
+    pub yaw: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct WholeBodyOutput {
+    pub tau_joints: [f64; NUM_JOINTS],
+    pub vdot_joints: [f64; NUM_JOINTS],
+    /// Integrated desired joint velocity for the velocity feedback.
+    pub qd_desired: [f64; NUM_JOINTS],
+    pub velocity_gain: [f64; NUM_JOINTS],
+    /// CoP per foot the QP chose (sole frame).
+    pub cop_qp_sole: [Option<Vector2<f64>>; 2],
+    pub normal_force_qp: [f64; 2],
+    /// The CMP the QP's forces realise: the point where the resultant force line
+    /// crosses the ground plane at the CoP height (world x, y).
+    pub cmp_qp: Vector2<f64>,
+    pub qp_iterations: u32,
+    pub qp_solve_us: f64,
+    /// |floating-base rows of τ|: ≈ 0 when forces and v̇ are consistent.
+    pub base_residual: f64,
+}
+
+pub struct WholeBodyController {
+    pub gains: WholeBodyGains,
+    model: Model,
+    data: Data,
+    qp: WholeBodyQp,
+    input: WbcInput,
+    sole_frames: [usize; 2],
+    pelvis_frame: usize,
+    chest_frame: usize,
+    jac: [Matrix6xX<f64>; 4],
+    jac_dyn: [DMatrix<f64>; 2],
+    jdot_v: [Vector6<f64>; 4],
+    tau: DVector<f64>,
+    effort_limit: [f64; NUM_JOINTS],
+    posture: [f64; NUM_JOINTS],
+    posture_mask: [bool; NUM_JOINTS],
+    qd_integrated: [f64; NUM_JOINTS],
+    velocity_gain: [f64; NUM_JOINTS],
+    kinematics: Option<Kinematics>,
+    output: WholeBodyOutput,
+}
+
+const TASK_FOOT: [usize; 2] = [0, 1];
+const TASK_PELVIS: usize = 2;
+const TASK_CHEST: usize = 3;
+
+fn frame(model: &Model, name: &str) -> Result<usize, WbcError> {
+    model.frame_id(name).ok_or(WbcError::InvalidInput("the model lacks a frame the controller needs"))
+}
+
+impl WholeBodyController {
+    pub fn new(gains: WholeBodyGains, settings: WbcSettings) -> Result<Self, WbcError> {
+        let model = atlas::model().map_err(|_| WbcError::InvalidInput("the embedded Atlas model does not load"))?;
+        let nv = model.nv;
+        let limits = atlas::joint_limits(&model);
+        if limits.len() != NUM_JOINTS {
+            return Err(WbcError::InvalidInput("the Atlas model lacks some of the 30 joints"));
+        }
+        let qp_limits = JointLimits {
+            q_min: DVector::from_iterator(NUM_JOINTS, limits.iter().map(|l| l.lower)),
+            q_max: DVector::from_iterator(NUM_JOINTS, limits.iter().map(|l| l.upper)),
+            qd_max: DVector::from_iterator(NUM_JOINTS, limits.iter().map(|l| l.velocity)),
+        };
+        let mut effort_limit = [0.0; NUM_JOINTS];
+        let mut velocity_gain = [0.0; NUM_JOINTS];
+        let mut posture_mask = [false; NUM_JOINTS];
+        for (j, name) in JOINT_NAMES.iter().enumerate() {
+            effort_limit[j] = limits[j].effort;
+            posture_mask[j] = is_posture_joint(name);
+            velocity_gain[j] = if name.contains("_ak") {
+                gains.velocity_feedback_ankles
+            } else if name.contains("_leg_") || name.starts_with("back") {
+                gains.velocity_feedback_legs
+            } else if name.ends_with("wry2") {
+                0.0
+            } else {
+                gains.velocity_feedback_arms
+            };
+        }
+        let mut input = WbcInput::new(nv);
+        input.tasks = vec![
+            MotionTask::new(TaskKind::SupportFoot, 6, nv, &settings),
+            MotionTask::new(TaskKind::SupportFoot, 6, nv, &settings),
+            MotionTask::new(TaskKind::PelvisOrientation, 3, nv, &settings),
+            MotionTask::new(TaskKind::ChestOrientation, 3, nv, &settings),
+        ];
+        let sole_frames = [frame(&model, atlas::Side::Left.sole_frame())?, frame(&model, atlas::Side::Right.sole_frame())?];
+        let pelvis_frame = frame(&model, "pelvis")?;
+        let chest_frame = frame(&model, "utorso")?;
+        let data = Data::new(&model);
+        let qp = WholeBodyQp::new(settings, qp_limits, nv)?;
+        Ok(Self {
+            gains,
+            qp,
+            input,
+            sole_frames,
+            pelvis_frame,
+            chest_frame,
+            jac: std::array::from_fn(|_| Matrix6xX::zeros(nv)),
+            jac_dyn: std::array::from_fn(|_| DMatrix::zeros(6, nv)),
+            jdot_v: [Vector6::zeros(); 4],
+            tau: DVector::zeros(nv),
+            effort_limit,
+            posture: nominal_posture(),
+            posture_mask,
+            qd_integrated: [0.0; NUM_JOINTS],
+            velocity_gain,
+            kinematics: None,
+            output: WholeBodyOutput {
+                tau_joints: [0.0; NUM_JOINTS],
+                vdot_joints: [0.0; NUM_JOINTS],
+                qd_desired: [0.0; NUM_JOINTS],
+                velocity_gain,
+                cop_qp_sole: [None; 2],
+                normal_force_qp: [0.0; 2],
+                cmp_qp: Vector2::zeros(),
+                qp_iterations: 0,
+                qp_solve_us: 0.0,
+                base_residual: 0.0,
+            },
+            data,
+            model,
+        })
+    }
+
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    pub fn effort_limits(&self) -> &[f64; NUM_JOINTS] {
+        &self.effort_limit
+    }
+
+    pub fn wbc_settings(&self) -> &WbcSettings {
+        self.qp.settings()
+    }
+
+    /// Reset the integrated desired velocities to the measured ones (after a safe mode).
+    pub fn reset_integrators(&mut self, state: &RobotState) {
+        for j in 0..NUM_JOINTS {
+            self.qd_integrated[j] = state.v[6 + j];
+        }
+    }
+
+    /// The model pass for this state: everything the QP and the walking layers need.
+    pub fn update_kinematics(&mut self, state: &RobotState) -> Result<Kinematics, WbcError> {
+        let (model, data) = (&self.model, &mut self.data);
+        model::compute_all_terms(model, data, &state.q, &state.v).map_err(|_| WbcError::InvalidInput("model pass failed"))?;
+        model::update_frame_placements(model, data);
+        let frames = [self.sole_frames[0], self.sole_frames[1], self.pelvis_frame, self.chest_frame];
+        for (k, &f) in frames.iter().enumerate() {
+            model::frame_jacobian(model, data, f, ReferenceFrame::LocalWorldAligned, &mut self.jac[k])
+                .map_err(|_| WbcError::InvalidInput("frame Jacobian failed"))?;
+            let a = model::frame_jdot_v(model, data, f, ReferenceFrame::LocalWorldAligned)
+                .map_err(|_| WbcError::InvalidInput("frame bias acceleration failed"))?;
+            self.jdot_v[k] = a.to_vector();
+        }
+        let mut sole_pose = [Isometry3::identity(); 2];
+        let mut lin = [Vector3::zeros(); 2];
+        let mut ang = [Vector3::zeros(); 2];
+        for s in 0..2 {
+            let m = data.o_m_f[self.sole_frames[s]];
+            sole_pose[s] = Isometry3::from_parts(
+                Translation3::from(m.trans),
+                UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m.rot)),
+            );
+            let v = &self.jac[s] * &state.v;
+            lin[s] = Vector3::new(v[0], v[1], v[2]);
+            ang[s] = Vector3::new(v[3], v[4], v[5]);
+        }
+        let pelvis = data.o_m_f[self.pelvis_frame];
+        let k = Kinematics {
+            com: data.com,
+            com_velocity: data.vcom,
+            mass: self.model.total_mass(),
+            sole_pose,
+            sole_linear_velocity: lin,
+            sole_angular_velocity: ang,
+            pelvis_rotation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(pelvis.rot)),
+        };
+        self.kinematics = Some(k);
+        Ok(k)
+    }
+
+    fn orientation_task(&mut self, task: usize, jac: usize, yaw: f64, kp: f64, kd: f64, state: &RobotState) {
+        let frame = if jac == 2 { self.pelvis_frame } else { self.chest_frame };
+        let r = self.data.o_m_f[frame].rot;
+        let r_d = Rotation3::from_euler_angles(0.0, 0.0, yaw);
+        let error = (r_d * Rotation3::from_matrix_unchecked(r).transpose()).scaled_axis();
+        let w = self.jac[jac].fixed_rows::<3>(3) * &state.v;
+        let t = &mut self.input.tasks[task];
+        t.active = true;
+        for row in 0..3 {
+            for c in 0..self.model.nv {
+                t.jacobian[(row, c)] = self.jac[jac][(3 + row, c)];
+            }
+            t.desired[row] = kp * error[row] - kd * w[row] - self.jdot_v[jac][3 + row];
+        }
+    }
+
+    fn foot_task(&mut self, side: usize, desired: &WholeBodyDesired, state: &RobotState) {
+        let settings = self.qp.settings().clone();
+        let g = self.gains.clone();
+        let v = &self.jac[side] * &state.v;
+        let task = &mut self.input.tasks[TASK_FOOT[side]];
+        task.jacobian.copy_from(&self.jac[side]);
+        task.active = true;
+        let swing = desired.swing.filter(|(s, _)| s.index() == side);
+        match swing {
+            Some((_, sample)) => {
+                if task.kind != TaskKind::SwingFoot {
+                    task.kind = TaskKind::SwingFoot;
+                    task.reset_weight(&settings);
+                }
+                let m = self.data.o_m_f[self.sole_frames[side]];
+                let pos_err = sample.position - m.trans;
+                let rot_err = (sample.orientation.to_rotation_matrix() * Rotation3::from_matrix_unchecked(m.rot).transpose()).scaled_axis();
+                for r in 0..3 {
+                    task.desired[r] = sample.acceleration[r]
+                        + g.swing_kp_linear * pos_err[r]
+                        + g.swing_kd_linear * (sample.velocity[r] - v[r])
+                        - self.jdot_v[side][r];
+                    task.desired[3 + r] = sample.angular_acceleration[r]
+                        + g.swing_kp_angular * rot_err[r]
+                        + g.swing_kd_angular * (sample.angular_velocity[r] - v[3 + r])
+                        - self.jdot_v[side][3 + r];
+                }
+            }
+            None => {
+                if task.kind != TaskKind::SupportFoot {
+                    task.kind = TaskKind::SupportFoot;
+                    task.reset_weight(&settings);
+                }
+                // A support foot holds still: zero acceleration, damping any slip.
+                for r in 0..6 {
+                    task.desired[r] = -g.support_kd * v[r] - self.jdot_v[side][r];
+                }
+                task.active = desired.in_contact[side];
+            }
+        }
+    }
+
+    /// Solve this tick's QP and turn it into joint torques. Needs `update_kinematics` first.
+    pub fn solve(&mut self, state: &RobotState, desired: &WholeBodyDesired) -> Result<&WholeBodyOutput, WbcError> {
+        let kin = self.kinematics.ok_or(WbcError::InvalidInput("solve before update_kinematics"))?;
+        let g_acc = 9.81;
+        let m = kin.mass;
+        // Centroidal quantities.
+        self.input.centroidal_matrix.copy_from(&self.data.ag);
+        self.input.centroidal_bias = self.data.dag_v;
+        self.input.com_world = kin.com;
+        let hz = m * (self.gains.height_kp * (desired.com_height - kin.com.z) - self.gains.height_kd * kin.com_velocity.z);
+        self.input.momentum_rate_linear_desired = Vector3::new(desired.momentum_rate_xy.x, desired.momentum_rate_xy.y, hz);
+        self.input.momentum_weight = desired.momentum_weight;
+        self.input.gravity_wrench = Vector6::new(0.0, 0.0, -m * g_acc, 0.0, 0.0, 0.0);
+        self.input.external_wrench = Vector6::zeros();
+        // Motion tasks.
+        for side in 0..2 {
+            self.foot_task(side, desired, state);
+        }
+        let (pkp, pkd, ckp, ckd) = (self.gains.pelvis_kp, self.gains.pelvis_kd, self.gains.chest_kp, self.gains.chest_kd);
+        self.orientation_task(TASK_PELVIS, 2, desired.yaw, pkp, pkd, state);
+        self.orientation_task(TASK_CHEST, 3, desired.yaw, ckp, ckd, state);
+        // Posture of the arms and neck.
+        let w_posture = self.qp.settings().posture_weight;
+        for j in 0..NUM_JOINTS {
+            let i = 6 + j;
+            if self.posture_mask[j] {
+                self.input.posture_weight[i] = w_posture;
+                self.input.posture_desired[i] =
+                    self.gains.posture_kp * (self.posture[j] - state.q[7 + j]) - self.gains.posture_kd * state.v[i];
+            } else {
+                self.input.posture_weight[i] = 0.0;
+                self.input.posture_desired[i] = 0.0;
+            }
+        }
+        for j in 0..6 {
+            self.input.posture_weight[j] = 0.0;
+        }
+        // Contacts.
+        for side in 0..2 {
+            let pose = &kin.sole_pose[side];
+            let foot = &mut self.input.feet[side];
+            *foot = FootContact {
+                in_contact: desired.in_contact[side],
+                sole_position_world: pose.translation.vector,
+                sole_rotation_world: *pose.rotation.to_rotation_matrix().matrix(),
+                num_points: 4,
+                cop_desired_sole: desired.cop_desired_sole[side].filter(|_| desired.in_contact[side]),
+                ..FootContact::default()
+            };
+            for (p, c) in desired.contact_points_sole[side].iter().enumerate() {
+                foot.points_world[p] = (pose * nalgebra::Point3::new(c.x, c.y, 0.0)).coords;
+            }
+        }
+        for j in 0..NUM_JOINTS {
+            self.input.q_joints[j] = state.q[7 + j];
+            self.input.qd_joints[j] = state.v[6 + j];
+        }
+        let dt = self.qp.settings().dt;
+        let sol: &WbcSolution = self.qp.solve(&self.input)?;
+        // Inverse dynamics with the sole wrenches [force; torque about the sole origin].
+        let mut wrench = [[0.0; 6]; 2];
+        for side in 0..2 {
+            let w = &sol.feet[side];
+            wrench[side] = [w.force_world.x, w.force_world.y, w.force_world.z, w.torque_world.x, w.torque_world.y, w.torque_world.z];
+            self.jac_dyn[side].copy_from(&self.jac[side]);
+        }
+        let contacts = [
+            ContactForce { jacobian: &self.jac_dyn[0], force: &wrench[0] },
+            ContactForce { jacobian: &self.jac_dyn[1], force: &wrench[1] },
+        ];
+        inverse_dynamics(&self.data.mass_matrix, &self.data.nle, &sol.qp.vdot, &contacts, &mut self.tau)?;
+        let out = &mut self.output;
+        out.base_residual = self.tau.rows(0, 6).norm();
+        let leak = self.gains.velocity_integration_leak;
+        for j in 0..NUM_JOINTS {
+            let t = self.tau[6 + j];
+            if !t.is_finite() {
+                return Err(WbcError::InvalidInput("inverse dynamics gave a non-finite torque"));
+            }
+            out.tau_joints[j] = t.clamp(-self.effort_limit[j], self.effort_limit[j]);
+            out.vdot_joints[j] = sol.qp.vdot[6 + j];
+            let qd = state.v[6 + j];
+            self.qd_integrated[j] += sol.qp.vdot[6 + j] * dt;
+            self.qd_integrated[j] += leak * (qd - self.qd_integrated[j]);
+            out.qd_desired[j] = self.qd_integrated[j];
+        }
+        out.velocity_gain = self.velocity_gain;
+        for side in 0..2 {
+            out.cop_qp_sole[side] = sol.feet[side].cop_sole;
+            out.normal_force_qp[side] = sol.feet[side].normal_force;
+        }
+        // CMP of the QP's ground reaction: where the force line through the CoM meets the
+        // ground (the load-weighted sole height).
+        let mut force = Vector3::zeros();
+        let mut z_ground = 0.0;
+        let mut fz_sum = 0.0;
+        for side in 0..2 {
+            let w = &sol.feet[side];
+            let p = kin.sole_pose[side].translation.vector;
+            force += w.force_world;
+            z_ground += p.z * w.normal_force.max(0.0);
+            fz_sum += w.normal_force.max(0.0);
+        }
+        if fz_sum > 1.0 && force.z.abs() > 1.0 {
+            z_ground /= fz_sum;
+            // The line of action through the CoM (CMP definition): x_cmp = x_com − F_xy (z_com − z)/F_z.
+            let h = kin.com.z - z_ground;
+            out.cmp_qp = Vector2::new(kin.com.x - force.x * h / force.z, kin.com.y - force.y * h / force.z);
+        }
+        out.qp_iterations = sol.qp.iterations;
+        out.qp_solve_us = sol.qp.total_time_s * 1e6;
+        Ok(&self.output)
+    }
+}
