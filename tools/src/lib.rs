@@ -9,5 +9,6 @@ pub mod log;
 pub mod run;
 pub mod session;
 pub mod spy;
+pub mod stand_in;
 pub mod types;
 pub mod util;

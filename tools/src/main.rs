@@ -10,6 +10,7 @@ fn main() -> Result<()> {
         Command::Run(args) => foothold::run::run(url, args),
         Command::Spy(args) => foothold::spy::run(url, args),
         Command::Log(cmd) => foothold::log::run(url, cmd),
+        Command::StandIn(args) => foothold::stand_in::run(url, args),
         other => anyhow::bail!("{other:?}: not available yet in this build"),
     }
 }

@@ -8,12 +8,66 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 
+use lcm::{Delivery, Lcm, Received};
+use lcmtypes::foothold::process_status_t;
+
 use crate::cli::RunArgs;
 use crate::session::{
-    ui, ProcessSpec, ProgramSearch, RestartPolicy, RunMonitor, Session, SessionFile,
+    ui, Heartbeat, ProcessSpec, ProgramSearch, RestartPolicy, RunMonitor, Session, SessionFile,
     SessionSettings,
 };
 use crate::util::utc_stamp;
+
+/// What the launcher hears on LCM: every process's heartbeat.
+struct LauncherBus {
+    lcm: Lcm,
+    status: crossbeam_channel::Receiver<Received<process_status_t>>,
+    _sub: lcm::Subscription,
+}
+
+impl LauncherBus {
+    fn open(url: &str) -> Result<Self> {
+        let mut lcm = crate::bus::open(url)?;
+        let (sub, status) = lcm
+            .subscribe_channel::<process_status_t>(
+                crate::stand_in::PROCESS_STATUS,
+                Delivery::Queue(256),
+            )
+            .context("subscribing to PROCESS_STATUS")?;
+        Ok(LauncherBus {
+            lcm,
+            status,
+            _sub: sub,
+        })
+    }
+
+    /// Wait up to `budget` for traffic and pass heartbeats to the monitor.
+    fn pump(&mut self, budget: Duration, monitor: &mut RunMonitor) -> Result<()> {
+        let deadline = Instant::now() + budget;
+        while let Some(left) = deadline.checked_duration_since(Instant::now()) {
+            if !self.lcm.handle_timeout(left).context("receiving LCM")? {
+                break;
+            }
+        }
+        let now = Instant::now();
+        while let Ok(r) = self.status.try_recv() {
+            let m = r.msg;
+            monitor.heartbeat(
+                Heartbeat {
+                    name: m.name,
+                    pid: m.pid,
+                    health: m.health,
+                    message: m.message,
+                    rate_hz: m.rate_hz,
+                    ticks: m.ticks,
+                    decode_errors: m.decode_errors,
+                },
+                now,
+            );
+        }
+        Ok(())
+    }
+}
 
 /// The robot processes in start order, each restarted on failure.
 pub const DEFAULT_PROCESSES: [&str; 4] = ["sim", "estimator", "controller", "planner"];
@@ -97,9 +151,22 @@ pub fn run(lcm_url: &str, args: RunArgs) -> Result<()> {
         let t = now.saturating_duration_since(t0).as_secs_f64();
         let _ = writeln!(events_log, "[{t:7.1}s] {text}");
         if !tui {
-            println!("[{t:7.1}s] {text}");
+            say(&format!("[{t:7.1}s] {text}"));
         }
         monitor.event(now, text);
+    };
+
+    let mut bus = match LauncherBus::open(lcm_url) {
+        Ok(b) => Some(b),
+        Err(e) => {
+            record(
+                &mut monitor,
+                t0,
+                format!("no LCM, so no health column: {e:#}"),
+                false,
+            );
+            None
+        }
     };
 
     let use_tui = !args.no_tui && std::io::stdout().is_terminal();
@@ -134,22 +201,25 @@ pub fn run(lcm_url: &str, args: RunArgs) -> Result<()> {
             if session.all_ended() {
                 return Ok("every process ended");
             }
+            match &mut bus {
+                Some(b) => b.pump(Duration::from_millis(50), &mut monitor)?,
+                None => std::thread::sleep(Duration::from_millis(50)),
+            }
             match &mut front {
                 Frontend::Tui(term) => {
                     term.draw(|f| ui::draw(f, &monitor, now))
                         .context("drawing the terminal UI")?;
-                    if poll_keys(Duration::from_millis(100))? {
+                    if poll_keys(Duration::ZERO)? {
                         return Ok("quit key");
                     }
                 }
                 Frontend::Plain { next, period } => {
                     if now >= *next {
                         for line in ui::plain_table(&monitor, now) {
-                            println!("{line}");
+                            say(&line);
                         }
                         *next = now + *period;
                     }
-                    std::thread::sleep(Duration::from_millis(50));
                 }
             }
         }
@@ -181,8 +251,16 @@ pub fn run(lcm_url: &str, args: RunArgs) -> Result<()> {
             false,
         );
     }
-    println!("run directory: {}", run_dir.display());
+    say(&format!("run directory: {}", run_dir.display()));
     result.map(|_| ())
+}
+
+/// A line on stdout; a closed stdout (a pipe whose reader went away) must
+/// not stop the launcher, which still has processes to shut down.
+fn say(line: &str) {
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(out, "{line}");
+    let _ = out.flush();
 }
 
 /// True when the operator asked to quit (q, Esc or Ctrl-C in raw mode).

@@ -157,16 +157,46 @@ fn killed_process_is_restarted_and_crash_loop_gives_up() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Start `foothold run` with a session file; returns the child and a channel of its stdout lines.
+/// The launcher under test; stopped (SIGTERM, then SIGKILL) if a test
+/// fails before it does so itself, so a failing test leaves nothing behind.
+struct Launcher(std::process::Child);
+
+impl std::ops::Deref for Launcher {
+    type Target = std::process::Child;
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for Launcher {
+    fn deref_mut(&mut self) -> &mut Self::Target {
+        &mut self.0
+    }
+}
+
+impl Drop for Launcher {
+    fn drop(&mut self) {
+        if let Ok(None) = self.0.try_wait() {
+            unsafe { libc::kill(self.0.id() as i32, libc::SIGTERM) };
+            let deadline = Instant::now() + Duration::from_secs(5);
+            while let Ok(None) = self.0.try_wait() {
+                if Instant::now() > deadline {
+                    let _ = self.0.kill();
+                    let _ = self.0.wait();
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        }
+    }
+}
+
+/// Start `foothold run` with a session file; returns the launcher and a channel of its stdout lines.
 fn launch(
     toml: &str,
     tag: &str,
     kill_timeout: &str,
-) -> (
-    std::process::Child,
-    mpsc::Receiver<String>,
-    std::path::PathBuf,
-) {
+) -> (Launcher, mpsc::Receiver<String>, std::path::PathBuf) {
     let dir = std::env::temp_dir().join(format!("foothold-session-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("session.toml");
@@ -196,10 +226,14 @@ fn launch(
             }
         }
     });
-    (child, rx, dir)
+    (Launcher(child), rx, dir)
 }
 
+/// Wait for a line containing `pat`, counting lines already seen.
 fn wait_line(rx: &mpsc::Receiver<String>, pat: &str, timeout: Duration, seen: &mut Vec<String>) {
+    if seen.iter().any(|l| l.contains(pat)) {
+        return;
+    }
     let deadline = Instant::now() + timeout;
     while let Some(left) = deadline.checked_duration_since(Instant::now()) {
         match rx.recv_timeout(left) {
@@ -360,5 +394,75 @@ fn sigkill_to_launcher_still_stops_its_children() {
         );
         std::thread::sleep(Duration::from_millis(20));
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn health_and_rate_come_from_process_status() {
+    let exe = env!("CARGO_BIN_EXE_foothold");
+    let toml = format!(
+        r#"
+        [[process]]
+        name = "alpha"
+        command = "{exe}"
+        args = ["stand-in", "alpha"]
+        [[process]]
+        name = "beta"
+        command = "{exe}"
+        args = ["stand-in", "beta", "--health", "1"]
+        [[process]]
+        name = "silent"
+        command = "sleep"
+        args = ["300"]
+        [[process]]
+        name = "flaky"
+        command = "{exe}"
+        args = ["stand-in", "flaky", "--exit-after", "0.5", "--exit-code", "3"]
+        max_restarts = 1
+        backoff_s = 0.1
+    "#
+    );
+    // The launcher gives its children its --lcm-url through LCM_DEFAULT_URL.
+    let (mut launcher, rx, dir) = launch(&toml, "health", "1.0");
+    let mut seen = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(15);
+    let (mut alpha_ok, mut beta_warn, mut silent_none) = (false, false, false);
+    while !(alpha_ok && beta_warn && silent_none) {
+        assert!(
+            Instant::now() < deadline,
+            "no health lines:\n{}",
+            seen.join("\n")
+        );
+        let Ok(l) = rx.recv_timeout(Duration::from_millis(500)) else {
+            continue;
+        };
+        let rate = |l: &str| -> Option<f64> {
+            l.split("rate")
+                .nth(1)?
+                .split_whitespace()
+                .next()?
+                .parse()
+                .ok()
+        };
+        // The first heartbeat has no rate yet (0); the next ones measure it.
+        if l.contains("] alpha") && l.contains("health ok") && rate(&l).is_some_and(|r| r > 0.0) {
+            let r = rate(&l).unwrap();
+            assert!((r - 100.0).abs() < 10.0, "alpha's loop runs at 100 Hz: {l}");
+            alpha_ok = true;
+        }
+        beta_warn |= l.contains("] beta") && l.contains("health warn");
+        silent_none |= l.contains("] silent") && l.contains("health no status");
+        seen.push(l);
+    }
+    wait_line(&rx, "flaky (pid", Duration::from_secs(5), &mut seen);
+    wait_line(&rx, "flaky restarted", Duration::from_secs(5), &mut seen);
+    wait_line(
+        &rx,
+        "flaky: failed, not restarting (after 1 restarts)",
+        Duration::from_secs(5),
+        &mut seen,
+    );
+    unsafe { libc::kill(launcher.id() as i32, libc::SIGTERM) };
+    assert!(wait_exit(&mut launcher, Duration::from_secs(10)).success());
     let _ = std::fs::remove_dir_all(&dir);
 }
