@@ -22,29 +22,46 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
 
-/// Median and p99 of per-tick wall time [µs] of the in-process core.
-fn in_process(scenario_name: &str) -> (f64, f64, bool) {
+/// CPU time of the calling thread [µs]: on a shared machine the wall clock
+/// also counts other processes' turns.
+fn thread_cpu_us() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime fills ts.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 * 1e6 + ts.tv_nsec as f64 * 1e-3
+}
+
+/// Median and p99 of per-tick wall time, median CPU time [µs] of the in-process core.
+fn in_process(scenario_name: &str) -> (f64, f64, f64, bool) {
     let mut scenario = scenario::load(scenario_name).unwrap();
     scenario.sensors.enabled = true;
     let mut sim = Sim::new(scenario.clone(), SimSettings::default()).unwrap();
     let mut pd = PdHold::new(&PdGains::default(), &start_posture(&scenario));
     let mut times = Vec::with_capacity(TICKS);
+    let mut cpu = Vec::with_capacity(TICKS);
     for _ in 0..TICKS {
         let t = Instant::now();
+        let c = thread_cpu_us();
         let cmd = pd.answer(&sim.state).clone();
         sim.step(Actuation::Command(&cmd)).unwrap();
+        cpu.push(thread_cpu_us() - c);
         times.push(t.elapsed().as_secs_f64() * 1e6);
     }
     times.sort_by(f64::total_cmp);
-    (
+    cpu.sort_by(f64::total_cmp);
+    let (m, p99, c) = (
         percentile(&times, 0.5),
         percentile(&times, 0.99),
-        sim.truth.fallen,
-    )
+        percentile(&cpu, 0.5),
+    );
+    (m, p99, c, sim.truth.fallen)
 }
 
-/// Real-time factor of the `sim` process in lockstep with `sim-pd-hold`.
-fn process_rtf(scenario: &str, port: u16) -> f64 {
+/// Real-time factor and CPU µs per tick of the `sim` process in lockstep with `sim-pd-hold`.
+fn process_rtf(scenario: &str, port: u16) -> (f64, f64) {
     let url = format!("udpm://239.255.76.67:{port}?ttl=0");
     let seconds = TICKS as f64 * 1e-3;
     let sim = Command::new(env!("CARGO_BIN_EXE_sim"))
@@ -69,12 +86,14 @@ fn process_rtf(scenario: &str, port: u16) -> f64 {
     let out = sim.wait_with_output().unwrap();
     let _ = pd.wait();
     let text = String::from_utf8_lossy(&out.stderr);
-    let rtf = text
-        .split("real-time factor ")
-        .nth(1)
-        .and_then(|s| s.split(')').next())
-        .and_then(|s| s.parse::<f64>().ok());
-    rtf.unwrap_or_else(|| panic!("sim did not report its real-time factor: {text}"))
+    let field = |key: &str, end: char| {
+        text.split(key)
+            .nth(1)
+            .and_then(|s| s.split(end).next())
+            .and_then(|s| s.trim().parse::<f64>().ok())
+            .unwrap_or_else(|| panic!("sim did not report {key:?}: {text}"))
+    };
+    (field("real-time factor ", ')'), field("cpu ", 'u'))
 }
 
 const PYBULLET: &str = r#"
@@ -103,8 +122,9 @@ for j in range(n):
     p.resetJointState(robot, j, q_d[j])
 p.setJointMotorControlArray(robot, list(range(n)), p.VELOCITY_CONTROL, forces=[0.0] * n)
 joints = list(range(n))
-step_us, loop_us = [], []
+step_us, loop_us, cpu_us = [], [], []
 for k in range(ticks):
+    c0 = time.thread_time()
     t0 = time.perf_counter()
     st = p.getJointStates(robot, joints)
     tau = [max(-limit[j], min(limit[j], kp[j] * (q_d[j] - st[j][0]) - kd[j] * st[j][1])) for j in joints]
@@ -112,16 +132,18 @@ for k in range(ticks):
     t1 = time.perf_counter()
     p.stepSimulation()
     t2 = time.perf_counter()
+    cpu_us.append((time.thread_time() - c0) * 1e6)
     step_us.append((t2 - t1) * 1e6)
     loop_us.append((t2 - t0) * 1e6)
 z = p.getBasePositionAndOrientation(robot)[0][2]
-step_us.sort(); loop_us.sort()
+step_us.sort(); loop_us.sort(); cpu_us.sort()
 pick = lambda v, q: v[round((len(v) - 1) * q)]
-print(pick(step_us, 0.5), pick(step_us, 0.99), pick(loop_us, 0.5), pick(loop_us, 0.99), z)
+print(pick(step_us, 0.5), pick(step_us, 0.99), pick(loop_us, 0.5), pick(loop_us, 0.99), pick(cpu_us, 0.5), z)
 "#;
 
-/// PyBullet's (stepSimulation median, p99, whole tick median, p99) [µs].
-fn pybullet() -> Option<[f64; 5]> {
+/// PyBullet's (stepSimulation median, p99, whole tick median, p99, tick CPU
+/// median) [µs] and the final pelvis height [m].
+fn pybullet() -> Option<[f64; 6]> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let python = std::env::var_os("FOOTHOLD_PYTHON")
         .map(PathBuf::from)
@@ -154,7 +176,7 @@ fn pybullet() -> Option<[f64; 5]> {
         .split_whitespace()
         .filter_map(|s| s.parse().ok())
         .collect();
-    (v.len() == 5).then(|| [v[0], v[1], v[2], v[3], v[4]])
+    (v.len() == 6).then(|| [v[0], v[1], v[2], v[3], v[4], v[5]])
 }
 
 fn main() {
@@ -166,23 +188,29 @@ fn main() {
     }
     let py = pybullet();
     match py {
-        Some([s50, s99, l50, l99, z]) => println!(
+        Some([s50, s99, l50, l99, c50, z]) => println!(
             "pybullet 3.2.7 (reference URDF, flat): stepSimulation median {s50:.0} us p99 {s99:.0} us; \
-             whole tick median {l50:.0} us p99 {l99:.0} us (RTF {:.2}); pelvis z at end {z:.3}",
+             whole tick median {l50:.0} us p99 {l99:.0} us (RTF {:.2}), CPU median {c50:.0} us; \
+             base z at end {z:.3} m",
             1e3 / l50
         ),
         None => println!("pybullet: not measured (run scripts/python-env.sh)"),
     }
     for (i, scenario) in ["flat", "lines"].iter().enumerate() {
-        let (m, p99, fallen) = in_process(scenario);
-        let rtf = process_rtf(scenario, 17480 + i as u16);
-        let ratio = py
-            .map(|v| format!("{:.2}", v[2] / m))
-            .unwrap_or("n/a".into());
+        let (m, p99, cpu, fallen) = in_process(scenario);
+        let (rtf, process_cpu) = process_rtf(scenario, 17480 + i as u16);
+        let ratio = |ours: f64, k: usize| {
+            py.map(|v| format!("{:.2}", v[k] / ours))
+                .unwrap_or("n/a".into())
+        };
         println!(
-            "sim {scenario:6}: in-process tick median {m:.0} us p99 {p99:.0} us (RTF {:.2}, \
-             {ratio}x PyBullet's tick rate){}; sim process lockstep over LCM: RTF {rtf:.2}",
+            "sim {scenario:6}: in-process tick median {m:.0} us p99 {p99:.0} us (RTF {:.2}; {}x PyBullet's \
+             tick rate), CPU median {cpu:.0} us (RTF {:.2}; {}x PyBullet's){}; \
+             sim process lockstep over LCM with sim-pd-hold: RTF {rtf:.2}, CPU {process_cpu:.0} us/tick",
             1e3 / m,
+            ratio(m, 2),
+            1e3 / cpu,
+            ratio(cpu, 4),
             if fallen { " FELL" } else { "" }
         );
     }

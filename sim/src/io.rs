@@ -61,6 +61,8 @@ pub struct IoSettings {
     /// Real time: ticks a missing command is held before safe damping.
     pub hold_ticks: u32,
     pub truth_every: u32,
+    /// Busy-poll this long for a command before blocking (0: always block).
+    pub spin: Duration,
 }
 
 impl Default for IoSettings {
@@ -73,6 +75,7 @@ impl Default for IoSettings {
             command_timeout: Duration::from_secs(5),
             hold_ticks: 20,
             truth_every: 1,
+            spin: Duration::ZERO,
         }
     }
 }
@@ -83,6 +86,8 @@ pub struct RunStats {
     pub ticks: u64,
     /// Wall time from the first command to the end [s].
     pub wall_seconds: f64,
+    /// CPU time of this process over the same span [s] (the machine may be shared).
+    pub cpu_seconds: f64,
     pub sim_seconds: f64,
     pub misses: i64,
     pub invalid_commands: u64,
@@ -226,6 +231,7 @@ impl Io {
         republish: bool,
     ) -> Result<Option<atlas_command_t>> {
         let mut last_publish = Instant::now();
+        let entered = last_publish;
         loop {
             let want = sim.utime();
             while let Ok(r) = self.commands.try_recv() {
@@ -263,6 +269,13 @@ impl Io {
             if let Some(d) = deadline {
                 wait = wait.min(d.saturating_duration_since(now));
             }
+            // A controller answers within a few hundred µs: poll that long
+            // before sleeping, which saves a scheduler wake-up per tick.
+            if now - entered < self.settings.spin {
+                self.lcm.handle_timeout(Duration::ZERO)?;
+                std::hint::spin_loop();
+                continue;
+            }
             self.lcm.handle_timeout(wait)?;
         }
     }
@@ -287,6 +300,7 @@ pub fn run(sim: &mut Sim, settings: IoSettings) -> Result<RunStats> {
         bail!("no ATLAS_COMMAND for the first state within the startup timeout");
     };
     let t0 = Instant::now();
+    let cpu0 = process_cpu_seconds();
     let tick0 = sim.tick();
     let mut consecutive_misses = 0u32;
     let mut first = Some(last.clone());
@@ -345,8 +359,18 @@ pub fn run(sim: &mut Sim, settings: IoSettings) -> Result<RunStats> {
         io.publish_tick(sim)?;
     }
     io.stats.wall_seconds = t0.elapsed().as_secs_f64();
+    io.stats.cpu_seconds = process_cpu_seconds() - cpu0;
     io.stats.sim_seconds = (sim.tick() - tick0) as f64 * sim.dt();
     Ok(io.stats)
+}
+
+/// User plus system CPU time of this process [s].
+pub fn process_cpu_seconds() -> f64 {
+    // SAFETY: getrusage fills the struct it is given.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
+    let tv = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    tv(u.ru_utime) + tv(u.ru_stime)
 }
 
 impl Io {

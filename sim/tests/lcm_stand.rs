@@ -139,3 +139,73 @@ fn two_lockstep_runs_give_identical_truth() {
         last.feet[0].vertices, last.feet[1].vertices, last.fallen
     );
 }
+
+/// Real time: the sim keeps the wall-clock pace when the controller stops
+/// answering, and counts every tick without a command as a miss.
+#[test]
+fn real_time_counts_misses_when_the_controller_goes_quiet() {
+    let url = url(17404);
+    let mut lcm = Lcm::new(Some(&url)).unwrap();
+    let (_s1, states) = lcm
+        .subscribe_channel::<atlas_state_t>(ATLAS_STATE, Delivery::Queue(100_000))
+        .unwrap();
+    let (_s2, truths) = lcm
+        .subscribe_channel::<sim_truth_t>(SIM_TRUTH, Delivery::Queue(100_000))
+        .unwrap();
+    let sc = scenario::load("flat").unwrap();
+    let mut pd = PdHold::new(&PdGains::default(), &start_posture(&sc));
+    let child = Command::new(env!("CARGO_BIN_EXE_sim"))
+        .args([
+            "--lcm-url",
+            &url,
+            "--scenario",
+            "flat",
+            "--realtime",
+            "--max-time",
+            "1.0",
+        ])
+        .args(["--startup-timeout", "30"])
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut child = Killer(child);
+    let mut started: Option<Instant> = None;
+    let mut last = None;
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let wall = loop {
+        assert!(Instant::now() < deadline, "real-time run did not end");
+        lcm.handle_timeout(Duration::from_millis(5)).unwrap();
+        while let Ok(r) = states.try_recv() {
+            // Answer for the first 0.3 s of sim time, then go quiet.
+            if r.msg.utime < 300_000 {
+                started.get_or_insert_with(Instant::now);
+                lcm.publish(ATLAS_COMMAND, pd.answer(&r.msg)).unwrap();
+            }
+        }
+        while let Ok(r) = truths.try_recv() {
+            last = Some(r.msg);
+        }
+        if let Some(status) = child.0.try_wait().unwrap() {
+            assert!(status.success());
+            break started.expect("the sim started").elapsed();
+        }
+    };
+    while lcm.handle_timeout(Duration::from_millis(50)).unwrap() {}
+    while let Ok(r) = truths.try_recv() {
+        last = Some(r.msg);
+    }
+    let last = last.expect("SIM_TRUTH arrived");
+    eprintln!(
+        "real time: 1 s of sim in {:.3} s wall, {} misses at utime {}",
+        wall.as_secs_f64(),
+        last.command_misses,
+        last.utime
+    );
+    // Paced by the wall clock: never faster than real time.
+    assert!(
+        wall.as_secs_f64() > 0.95,
+        "ran ahead of the clock: {wall:?}"
+    );
+    // At least the 0.7 s without answers were misses (700 ticks).
+    assert!(last.command_misses >= 690, "misses {}", last.command_misses);
+}

@@ -48,6 +48,10 @@ struct Args {
     /// Publish SIM_TRUTH every N ticks.
     #[arg(long, default_value_t = 1)]
     truth_every: u32,
+    /// Busy-poll this many µs for each command before blocking (lower
+    /// latency in lockstep; costs a core while waiting).
+    #[arg(long, default_value_t = 0)]
+    spin_us: u64,
     /// Switch sensor noise, bias and delay off.
     #[arg(long)]
     no_noise: bool,
@@ -85,14 +89,16 @@ fn main() -> Result<()> {
         command_timeout: Duration::from_secs_f64(args.command_timeout),
         hold_ticks: args.hold_ticks,
         truth_every: args.truth_every,
+        spin: Duration::from_micros(args.spin_us),
     };
     let stats = sim::io::run(&mut sim, io)?;
     eprintln!(
-        "sim: {} ticks, {:.3} s sim in {:.3} s wall (real-time factor {:.2}), misses {}, invalid {}, stale {}",
+        "sim: {} ticks, {:.3} s sim in {:.3} s wall (real-time factor {:.2}), cpu {:.0} us/tick, misses {}, invalid {}, stale {}",
         stats.ticks,
         stats.sim_seconds,
         stats.wall_seconds,
         stats.real_time_factor(),
+        stats.cpu_seconds * 1e6 / stats.ticks.max(1) as f64,
         stats.misses,
         stats.invalid_commands,
         stats.stale_commands

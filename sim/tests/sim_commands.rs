@@ -1,0 +1,93 @@
+//! SIM_COMMAND handling in the sim core: a push moves the robot the way
+//! the impulse says, reset gives back exactly the start, pause freezes.
+
+use lcmtypes::foothold::sim_command_t;
+use sim::pd_hold::{start_posture, PdGains, PdHold};
+use sim::step::{Actuation, Sim, SimSettings};
+
+fn sim_on_flat() -> (Sim, PdHold) {
+    let scenario = scenario::load("flat").unwrap();
+    let pd = PdHold::new(&PdGains::default(), &start_posture(&scenario));
+    (Sim::new(scenario, SimSettings::default()).unwrap(), pd)
+}
+
+fn run(sim: &mut Sim, pd: &mut PdHold, ticks: usize) {
+    for _ in 0..ticks {
+        let cmd = pd.answer(&sim.state).clone();
+        sim.step(Actuation::Command(&cmd)).unwrap();
+    }
+}
+
+#[test]
+fn push_changes_momentum_by_its_impulse() {
+    let (mut sim, mut pd) = sim_on_flat();
+    run(&mut sim, &mut pd, 500);
+    let v0 = sim.truth.com_velocity;
+    // 100 N along y for 50 ms on the pelvis: Δp = 5 N s, Δv_com = 5 / 182.4.
+    let push = sim_command_t {
+        command: sim_command_t::PUSH,
+        body: "pelvis".into(),
+        force: [0.0, 100.0, 0.0],
+        point: [0.0, 0.0, 0.0],
+        duration: 0.05,
+        ..Default::default()
+    };
+    sim.handle_sim_command(&push).unwrap();
+    run(&mut sim, &mut pd, 50);
+    let dv = sim.truth.com_velocity[1] - v0[1];
+    let expected = 5.0 / sim.model().total_mass();
+    eprintln!("push: CoM dv_y {dv:.4} m/s, impulse/mass {expected:.4} m/s");
+    // Friction on the feet resists part of it; the push must show clearly.
+    assert!(dv > 0.3 * expected && dv < 1.05 * expected, "dv {dv}");
+    let bad = sim_command_t {
+        body: "no_such_link".into(),
+        ..push
+    };
+    assert!(sim.handle_sim_command(&bad).is_err());
+}
+
+#[test]
+fn reset_returns_the_start_exactly_and_pause_freezes() {
+    let (mut sim, mut pd) = sim_on_flat();
+    let start = sim.truth.clone();
+    run(&mut sim, &mut pd, 300);
+    let reset = sim_command_t {
+        command: sim_command_t::RESET,
+        ..Default::default()
+    };
+    sim.handle_sim_command(&reset).unwrap();
+    assert_eq!(sim.tick(), 0);
+    assert_eq!(sim.truth, start, "reset must give the start state");
+    // Same run after reset as before it.
+    run(&mut sim, &mut pd, 300);
+    let after = sim.truth.clone();
+    let (mut again, mut pd2) = sim_on_flat();
+    run(&mut again, &mut pd2, 300);
+    assert_eq!(after, again.truth);
+
+    let pause = sim_command_t {
+        command: sim_command_t::PAUSE,
+        ..Default::default()
+    };
+    sim.handle_sim_command(&pause).unwrap();
+    let frozen = sim.truth.clone();
+    run(&mut sim, &mut pd, 10);
+    assert_eq!(sim.truth, frozen);
+    assert!(sim.truth.paused);
+    let resume = sim_command_t {
+        command: sim_command_t::RESUME,
+        ..Default::default()
+    };
+    sim.handle_sim_command(&resume).unwrap();
+    run(&mut sim, &mut pd, 1);
+    assert_eq!(sim.tick(), 301);
+}
+
+#[test]
+fn a_bad_command_is_not_applied() {
+    let (mut sim, mut pd) = sim_on_flat();
+    let mut cmd = pd.answer(&sim.state).clone();
+    cmd.k_q_p[3] = f64::NAN;
+    assert!(sim.step(Actuation::Command(&cmd)).is_err());
+    assert!(sim.truth.joint_torque.iter().all(|t| t.is_finite()));
+}
