@@ -145,7 +145,10 @@ impl Io {
 
     fn publish_tick(&mut self, sim: &Sim) -> Result<()> {
         self.lcm.publish(ATLAS_STATE, &sim.state)?;
-        if sim.tick() % self.settings.truth_every.max(1) as u64 == 0 {
+        if sim
+            .tick()
+            .is_multiple_of(self.settings.truth_every.max(1) as u64)
+        {
             self.lcm.publish(SIM_TRUTH, &sim.truth)?;
         }
         let period = (sim.scenario_map_period_ticks()).max(1);

@@ -321,7 +321,7 @@ fn urdf_pose(p: &urdf_rs::Pose) -> SimPose {
 fn principal_inertia(link: &urdf_rs::Link) -> Result<(f64, [f64; 3], SimPose), ModelError> {
     let i = &link.inertial.inertia;
     let mass = link.inertial.mass.value;
-    if !(mass > 0.0) {
+    if mass.is_nan() || mass <= 0.0 {
         return Err(ModelError::Structure(format!(
             "link {}: mass must be positive, got {mass}",
             link.name
@@ -349,7 +349,7 @@ fn principal_inertia(link: &urdf_rs::Link) -> Result<(f64, [f64; 3], SimPose), M
             rot_origin * Rotation3::from_matrix_unchecked(v),
         )
     };
-    if diag.iter().any(|d| !(*d > 0.0)) {
+    if diag.iter().any(|d| d.is_nan() || *d <= 0.0) {
         return Err(ModelError::Structure(format!(
             "link {}: inertia is not positive definite ({diag:?})",
             link.name

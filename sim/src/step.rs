@@ -245,12 +245,9 @@ impl Sim {
             angular_velocity_world: Vector3::zeros(),
         });
         let mut lift = f64::NEG_INFINITY;
-        for s in 0..2 {
-            let sole = sole_pose(
-                &self.world.link_pose(self.foot_links[s]),
-                atlas::SOLE_Z_IN_FOOT,
-            );
-            lift = lift.max(feet[s].translation.z - sole.translation.z);
+        for (foot, link) in feet.iter().zip(self.foot_links) {
+            let sole = sole_pose(&self.world.link_pose(link), atlas::SOLE_Z_IN_FOOT);
+            lift = lift.max(foot.translation.z - sole.translation.z);
         }
         pelvis.translation.z += lift;
         self.world.set_base(&BaseState {
@@ -289,7 +286,8 @@ impl Sim {
             .model
             .link_index(body)
             .ok_or_else(|| SimError::UnknownBody(body.to_string()))?;
-        if !(duration >= 0.0)
+        if !duration.is_finite()
+            || duration < 0.0
             || !force.iter().chain(&point).all(|v| v.is_finite())
             || !start.is_finite()
         {

@@ -146,7 +146,7 @@ impl World {
         robot: &RobotModel,
         terrain: &[TerrainBox],
     ) -> Result<World, WorldError> {
-        if !(settings.dt > 0.0) || settings.solver_iterations < 1 {
+        if settings.dt.is_nan() || settings.dt <= 0.0 || settings.solver_iterations < 1 {
             return Err(WorldError::Settings(format!(
                 "dt {} and solver_iterations {} must be positive",
                 settings.dt, settings.solver_iterations

@@ -261,7 +261,12 @@ fn identical_runs_are_deterministic() {
         size: [10.0, 10.0, 0.1],
     };
     let run = || {
-        let mut world = World::new(&WorldSettings::default(), &model, &[ground.clone()]).unwrap();
+        let mut world = World::new(
+            &WorldSettings::default(),
+            &model,
+            std::slice::from_ref(&ground),
+        )
+        .unwrap();
         let q = stand_q(&model);
         world.set_joints(&q, &vec![0.0; q.len()]);
         world.set_base(&base_at(Isometry3::translation(0.0, 0.0, 1.0)));
