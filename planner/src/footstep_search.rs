@@ -54,13 +54,27 @@ struct Node {
     g: f64,
     depth: usize,
     at_goal: bool,
+    key: Key,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Open {
     f: f64,
     g: f64,
+    /// Index into the nodes, or into the pending candidates.
     node: usize,
+    is_candidate: bool,
+}
+
+/// A successor not yet evaluated: its foothold is computed when popped.
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    parent: usize,
+    pose: FootPose,
+    key: Key,
+    is_goal: bool,
+    /// Its cost without the foothold terms, a lower bound.
+    g_lower: f64,
 }
 
 impl Eq for Open {}
@@ -178,6 +192,7 @@ impl FootstepSearch<'_> {
                 g: 0.0,
                 depth: 0,
                 at_goal: near_goal(swing, &start[swing.index()]),
+                key: (swing, i64::MIN, 0, 0, false),
             });
             let root = nodes.len();
             nodes.push(Node {
@@ -188,12 +203,14 @@ impl FootstepSearch<'_> {
                 g: 0.0,
                 depth: 0,
                 at_goal: near_goal(stance, &start[stance.index()]),
+                key: (stance, i64::MIN, 0, 0, false),
             });
             let h = heuristic(stance, &start[stance.index()], &start[swing.index()]);
             open.push(Open {
                 f: h,
                 g: 0.0,
                 node: root,
+                is_candidate: false,
             });
         }
 
@@ -227,18 +244,104 @@ impl FootstepSearch<'_> {
             max_step_height: f64::INFINITY,
             ..p.clone()
         };
-        while let Some(Open { node: ni, g, .. }) = open.pop() {
+        // Lazy evaluation: a node's successors enter the open list with a
+        // lower bound of their cost (no foothold terms); the foothold is
+        // computed only when a candidate is popped. Most candidates never are.
+        let mut pending: Vec<Candidate> = Vec::with_capacity(16384);
+        while let Some(Open {
+            node: oi,
+            is_candidate,
+            ..
+        }) = open.pop()
+        {
+            if started.elapsed().as_secs_f64() > p.time_budget {
+                timed_out = true;
+                break;
+            }
+            if is_candidate {
+                let c = pending[oi];
+                if best_g
+                    .get(&c.key)
+                    .is_some_and(|&bg| bg <= c.g_lower + 1e-12)
+                {
+                    continue;
+                }
+                let n = &nodes[c.parent];
+                let stance = n.pose;
+                let swing = c.key.0;
+                let ei = if c.is_goal {
+                    exp_goal[swing.index()]
+                } else {
+                    let q = (c.key.1, c.key.2, c.key.3);
+                    *exp_cache.entry(q).or_insert_with(|| {
+                        exps.push(expect_foothold(
+                            self.terrain,
+                            self.sole,
+                            &c.pose.plane(),
+                            p,
+                            &mut scratch,
+                        ));
+                        exps.len() - 1
+                    })
+                };
+                let e = &exps[ei];
+                if e.rejection.is_some() {
+                    if e.region.kind == scenario::FootholdKind::Empty {
+                        rejections.gap += 1;
+                    } else {
+                        rejections.foothold += 1;
+                    }
+                    continue;
+                }
+                let pose = FootPose {
+                    z: e.region.sole_z,
+                    ..c.pose
+                };
+                if check_reach(&stance, swing, &pose, p).is_err() {
+                    rejections.reach += 1;
+                    continue;
+                }
+                if double_support_ok(&exps[n.exp].polygon_world, &e.polygon_world, p).is_err() {
+                    rejections.support += 1;
+                    continue;
+                }
+                let g_new = c.g_lower
+                    + p.cost_poor_foothold * (1.0 - e.quality)
+                    + p.cost_off_centre * e.centre_offset;
+                if best_g.get(&c.key).is_some_and(|&bg| bg <= g_new + 1e-12) {
+                    continue;
+                }
+                best_g.insert(c.key, g_new);
+                let at_goal = c.is_goal || near_goal(swing, &pose);
+                let idx = nodes.len();
+                let depth = n.depth + 1;
+                nodes.push(Node {
+                    side: swing,
+                    pose,
+                    exp: ei,
+                    parent: c.parent,
+                    g: g_new,
+                    depth,
+                    at_goal,
+                    key: c.key,
+                });
+                let h = heuristic(swing, &pose, &stance);
+                open.push(Open {
+                    f: g_new + h,
+                    g: g_new,
+                    node: idx,
+                    is_candidate: false,
+                });
+                continue;
+            }
+            let ni = oi;
             let n = nodes[ni].clone();
-            if g > n.g + 1e-12 {
-                continue; // a stale entry
+            if n.depth > 0 && best_g.get(&n.key).is_some_and(|&bg| bg < n.g - 1e-12) {
+                continue; // superseded by a cheaper node on the same lattice point
             }
             let other = nodes[n.parent].clone();
             if n.at_goal && other.at_goal {
                 found = Some(ni);
-                break;
-            }
-            if started.elapsed().as_secs_f64() > p.time_budget {
-                timed_out = true;
                 break;
             }
             // Remaining distance of both feet: the best partial plan minimises it.
@@ -256,7 +359,6 @@ impl FootstepSearch<'_> {
             expansions += 1;
             let swing = n.side.other();
             let stance = n.pose;
-            let stance_exp = n.exp;
 
             candidates.clear();
             let g_pose = goal[swing.index()];
@@ -292,12 +394,13 @@ impl FootstepSearch<'_> {
             for &(cand, is_goal) in &candidates {
                 let q = quantize(&cand);
                 let key: Key = (swing, q.0, q.1, q.2, is_goal);
-                // Cheap checks first: a lattice point already reached as
-                // cheaply, or out of reach in the plane.
-                if best_g
-                    .get(&key)
-                    .is_some_and(|&bg| bg <= n.g + p.cost_per_step)
-                {
+                let travel = other.pose.distance_xy(&cand);
+                let (_, _, dyaw) = stance.relative(&cand);
+                let g_lower = n.g
+                    + p.cost_per_step
+                    + p.cost_per_metre * travel
+                    + p.cost_per_radian * dyaw.abs();
+                if best_g.get(&key).is_some_and(|&bg| bg <= g_lower + 1e-12) {
                     continue;
                 }
                 if !is_goal
@@ -315,70 +418,19 @@ impl FootstepSearch<'_> {
                     rejections.reach += 1;
                     continue;
                 }
-                let ei = if is_goal {
-                    exp_goal[swing.index()]
-                } else {
-                    *exp_cache.entry(q).or_insert_with(|| {
-                        exps.push(expect_foothold(
-                            self.terrain,
-                            self.sole,
-                            &cand.plane(),
-                            p,
-                            &mut scratch,
-                        ));
-                        exps.len() - 1
-                    })
-                };
-                let e = &exps[ei];
-                if e.rejection.is_some() {
-                    if e.region.kind == scenario::FootholdKind::Empty {
-                        rejections.gap += 1;
-                    } else {
-                        rejections.foothold += 1;
-                    }
-                    continue;
-                }
-                let pose = FootPose {
-                    z: e.region.sole_z,
-                    ..cand
-                };
-                if check_reach(&stance, swing, &pose, p).is_err() {
-                    rejections.reach += 1;
-                    continue;
-                }
-                if double_support_ok(&exps[stance_exp].polygon_world, &e.polygon_world, p).is_err()
-                {
-                    rejections.support += 1;
-                    continue;
-                }
-                let travel = other.pose.distance_xy(&pose);
-                let (_, _, dyaw) = stance.relative(&pose);
-                let cost = p.cost_per_step
-                    + p.cost_per_metre * travel
-                    + p.cost_per_radian * dyaw.abs()
-                    + p.cost_poor_foothold * (1.0 - e.quality)
-                    + p.cost_off_centre * e.centre_offset;
-                let g_new = n.g + cost;
-                if best_g.get(&key).is_some_and(|&bg| bg <= g_new + 1e-12) {
-                    continue;
-                }
-                best_g.insert(key, g_new);
-                let at_goal = is_goal || near_goal(swing, &pose);
-                let idx = nodes.len();
-                nodes.push(Node {
-                    side: swing,
-                    pose,
-                    exp: ei,
+                let h = heuristic(swing, &cand, &stance);
+                pending.push(Candidate {
                     parent: ni,
-                    g: g_new,
-                    depth: n.depth + 1,
-                    at_goal,
+                    pose: cand,
+                    key,
+                    is_goal,
+                    g_lower,
                 });
-                let h = heuristic(swing, &pose, &stance);
                 open.push(Open {
-                    f: g_new + h,
-                    g: g_new,
-                    node: idx,
+                    f: g_lower + h,
+                    g: g_lower,
+                    node: pending.len() - 1,
+                    is_candidate: true,
                 });
             }
         }

@@ -9,7 +9,9 @@ use std::time::{Duration, Instant};
 use lcm::{Delivery, Lcm, Received};
 use lcmtypes::foothold::{footstep_plan_request_t, footstep_plan_t, process_status_t};
 use lcmtypes::Message;
-use planner::io::{foot_to_msg, FOOTSTEP_PLAN_REQUEST, FOOTSTEP_PLAN_RESPONSE, PROCESS_STATUS, TERRAIN_MAP};
+use planner::io::{
+    foot_to_msg, FOOTSTEP_PLAN_REQUEST, FOOTSTEP_PLAN_RESPONSE, PROCESS_STATUS, TERRAIN_MAP,
+};
 use planner::request_for_scenario;
 use scenario::terrain_map::to_terrain_map;
 
@@ -33,7 +35,8 @@ fn wait_for<T: Clone>(
 ) -> Option<T> {
     let deadline = Instant::now() + within;
     while Instant::now() < deadline {
-        lcm.handle_timeout(Duration::from_millis(20)).expect("LCM receive");
+        lcm.handle_timeout(Duration::from_millis(20))
+            .expect("LCM receive");
         while let Ok(r) = rx.try_recv() {
             if pred(&r.msg) {
                 return Some(r.msg);
@@ -68,7 +71,8 @@ fn request(name: &str, id: i64, goal: [f64; 3], inline: bool) -> footstep_plan_r
 
 #[test]
 fn planner_process_answers_every_request_over_lcm_and_keeps_serving() {
-    let mut lcm = Lcm::new(Some(URL)).expect("LCM over UDP multicast (needs the route 239.255.0.0/16 dev lo)");
+    let mut lcm = Lcm::new(Some(URL))
+        .expect("LCM over UDP multicast (needs the route 239.255.0.0/16 dev lo)");
     let (_plans_sub, plans) = lcm
         .subscribe_channel::<footstep_plan_t>(FOOTSTEP_PLAN_RESPONSE, Delivery::Queue(256))
         .unwrap();
@@ -84,8 +88,10 @@ fn planner_process_answers_every_request_over_lcm_and_keeps_serving() {
     let mut planner = Planner(child);
 
     // Up: its heartbeat arrives, saying it has no map yet.
-    let hb = wait_for(&mut lcm, &statuses, Duration::from_secs(10), |s| s.name == "planner")
-        .expect("a PROCESS_STATUS from the planner within 10 s");
+    let hb = wait_for(&mut lcm, &statuses, Duration::from_secs(10), |s| {
+        s.name == "planner"
+    })
+    .expect("a PROCESS_STATUS from the planner within 10 s");
     assert_eq!(hb.health, process_status_t::HEALTH_WARN, "{}", hb.message);
 
     // Bad requests, each answered with a reason within the time budget.
@@ -94,21 +100,40 @@ fn planner_process_answers_every_request_over_lcm_and_keeps_serving() {
     let mut empty = request("flat", 3, [1.0, 0.0, 0.0], true);
     empty.terrain = Default::default();
     let cases: Vec<(Vec<u8>, i64, i8, &str)> = vec![
-        (bytes[..bytes.len() - 9].to_vec(), -1, footstep_plan_t::STATUS_BAD_REQUEST, "malformed"),
-        (vec![7u8; 40], -1, footstep_plan_t::STATUS_BAD_REQUEST, "malformed"),
         (
-            request("flat", 1, [f64::NAN, 0.0, 0.0], true).encode().unwrap(),
+            bytes[..bytes.len() - 9].to_vec(),
+            -1,
+            footstep_plan_t::STATUS_BAD_REQUEST,
+            "malformed",
+        ),
+        (
+            vec![7u8; 40],
+            -1,
+            footstep_plan_t::STATUS_BAD_REQUEST,
+            "malformed",
+        ),
+        (
+            request("flat", 1, [f64::NAN, 0.0, 0.0], true)
+                .encode()
+                .unwrap(),
             1,
             footstep_plan_t::STATUS_BAD_REQUEST,
             "not finite",
         ),
         (
-            request("flat", 2, [1000.0, 0.0, 0.0], true).encode().unwrap(),
+            request("flat", 2, [1000.0, 0.0, 0.0], true)
+                .encode()
+                .unwrap(),
             2,
             footstep_plan_t::STATUS_NO_PATH,
             "away",
         ),
-        (empty.encode().unwrap(), 3, footstep_plan_t::STATUS_START_OFF_TERRAIN, "empty"),
+        (
+            empty.encode().unwrap(),
+            3,
+            footstep_plan_t::STATUS_START_OFF_TERRAIN,
+            "empty",
+        ),
         (
             request("flat", 4, [1.0, 0.0, 0.0], false).encode().unwrap(),
             4,
@@ -119,20 +144,42 @@ fn planner_process_answers_every_request_over_lcm_and_keeps_serving() {
     for (payload, id, status, words) in &cases {
         let sent = Instant::now();
         lcm.publish_raw(FOOTSTEP_PLAN_REQUEST, payload).unwrap();
-        let p = wait_for(&mut lcm, &plans, Duration::from_secs(3), |p| p.request_id == *id)
-            .unwrap_or_else(|| panic!("no answer to request {id} ({words}) within 3 s"));
+        let p = wait_for(&mut lcm, &plans, Duration::from_secs(3), |p| {
+            p.request_id == *id
+        })
+        .unwrap_or_else(|| panic!("no answer to request {id} ({words}) within 3 s"));
         let rtt = sent.elapsed().as_secs_f64();
         assert_eq!(p.status, *status, "request {id}: {}", p.reason);
-        assert!(p.reason.to_lowercase().contains(words), "request {id}: {}", p.reason);
-        assert!(p.planning_time < 0.5 && rtt < 0.5 + 0.5, "request {id}: planned {} s, answered in {rtt} s", p.planning_time);
-        assert!(planner.0.try_wait().unwrap().is_none(), "the planner died on request {id}");
+        assert!(
+            p.reason.to_lowercase().contains(words),
+            "request {id}: {}",
+            p.reason
+        );
+        assert!(
+            p.planning_time < 0.5 && rtt < 0.5 + 0.5,
+            "request {id}: planned {} s, answered in {rtt} s",
+            p.planning_time
+        );
+        assert!(
+            planner.0.try_wait().unwrap().is_none(),
+            "the planner died on request {id}"
+        );
     }
 
     // Still serving: a good inline request plans the line walk.
     lcm.publish(FOOTSTEP_PLAN_REQUEST, &good).unwrap();
-    let p = wait_for(&mut lcm, &plans, Duration::from_secs(5), |p| p.request_id == 100).expect("an answer to the good request");
+    let p = wait_for(&mut lcm, &plans, Duration::from_secs(5), |p| {
+        p.request_id == 100
+    })
+    .expect("an answer to the good request");
     assert_eq!(p.status, footstep_plan_t::STATUS_OK, "{}", p.reason);
-    assert!(p.steps.iter().filter(|s| s.expected_foothold.kind == lcmtypes::foothold::foothold_t::KIND_LINE).count() >= 4);
+    assert!(
+        p.steps
+            .iter()
+            .filter(|s| s.expected_foothold.kind == lcmtypes::foothold::foothold_t::KIND_LINE)
+            .count()
+            >= 4
+    );
 
     // A TERRAIN_MAP arrives; a request on the map's terrain then plans on it.
     let s = scenario::embedded("lines").unwrap();
@@ -140,16 +187,32 @@ fn planner_process_answers_every_request_over_lcm_and_keeps_serving() {
     let mut got_map = None;
     for _ in 0..5 {
         lcm.publish(TERRAIN_MAP, &map).unwrap();
-        got_map = wait_for(&mut lcm, &statuses, Duration::from_millis(1500), |s| s.message.starts_with("map 77"));
+        got_map = wait_for(&mut lcm, &statuses, Duration::from_millis(1500), |s| {
+            s.message.starts_with("map 77")
+        });
         if got_map.is_some() {
             break;
         }
     }
     let hb = got_map.expect("the planner reports map 77");
     assert_eq!(hb.health, process_status_t::HEALTH_OK);
-    assert!(hb.decode_errors >= 2, "the malformed requests are counted: {}", hb.decode_errors);
-    lcm.publish(FOOTSTEP_PLAN_REQUEST, &request("lines", 101, [2.85, 0.0, 0.0], false)).unwrap();
-    let p = wait_for(&mut lcm, &plans, Duration::from_secs(5), |p| p.request_id == 101).expect("an answer on the map");
+    assert!(
+        hb.decode_errors >= 2,
+        "the malformed requests are counted: {}",
+        hb.decode_errors
+    );
+    lcm.publish(
+        FOOTSTEP_PLAN_REQUEST,
+        &request("lines", 101, [2.85, 0.0, 0.0], false),
+    )
+    .unwrap();
+    let p = wait_for(&mut lcm, &plans, Duration::from_secs(5), |p| {
+        p.request_id == 101
+    })
+    .expect("an answer on the map");
     assert_eq!(p.status, footstep_plan_t::STATUS_OK, "{}", p.reason);
-    assert!(planner.0.try_wait().unwrap().is_none(), "the planner still runs");
+    assert!(
+        planner.0.try_wait().unwrap().is_none(),
+        "the planner still runs"
+    );
 }
