@@ -123,6 +123,8 @@ impl Io {
         let (s2, sim_commands) =
             lcm.subscribe_channel::<sim_command_t>(SIM_COMMAND, Delivery::Queue(64))?;
         let now = Instant::now();
+        // The first status goes out at once.
+        let last_status = now.checked_sub(STATUS_PERIOD).unwrap_or(now);
         Ok(Io {
             lcm,
             commands,
@@ -130,7 +132,7 @@ impl Io {
             subscriptions: vec![s1, s2],
             settings,
             stats: RunStats::default(),
-            last_status: now,
+            last_status,
             status_ticks: 0,
             last_map_tick: 0,
             last_map_version: -1,

@@ -67,8 +67,10 @@ pub struct Sensors {
     pub joint_position: SensorChannel,
     pub joint_velocity: SensorChannel,
     pub joint_effort: SensorChannel,
-    /// Orientation error as a small rotation vector, per axis.
+    /// Orientation error as a small rotation vector, per axis (no delay).
     pub imu_orientation: SensorChannel,
+    /// The orientation's delay line, on the quaternion (w, x, y, z).
+    pub imu_orientation_delay: SensorChannel,
     pub imu_angular_velocity: SensorChannel,
     pub imu_linear_acceleration: SensorChannel,
     /// Force then torque per foot: [LEFT, RIGHT].
@@ -85,7 +87,14 @@ impl Sensors {
             joint_position: ch(noise.joint_position, joints),
             joint_velocity: ch(noise.joint_velocity, joints),
             joint_effort: ch(noise.joint_effort, joints),
-            imu_orientation: ch(noise.imu_orientation, 3),
+            imu_orientation: ch(
+                Channel {
+                    delay: 0.0,
+                    ..noise.imu_orientation
+                },
+                3,
+            ),
+            imu_orientation_delay: ch(Channel::new(0.0, 0.0, noise.imu_orientation.delay), 4),
             imu_angular_velocity: ch(noise.imu_angular_velocity, 3),
             imu_linear_acceleration: ch(noise.imu_linear_acceleration, 3),
             foot_force: [ch(noise.foot_force, 3), ch(noise.foot_force, 3)],

@@ -561,9 +561,14 @@ impl Sim {
         let g = Vector3::from(self.settings.world.gravity);
         let specific_force_imu = r.inverse() * (accel_world - g);
         let omega_imu = r.inverse() * base.angular_velocity_world;
+        let mut q4 = [0.0; 4];
+        sn.imu_orientation_delay
+            .sense(&[r.w, r.i, r.j, r.k], &mut sn.rng, &mut q4);
+        let delayed =
+            UnitQuaternion::new_normalize(nalgebra::Quaternion::new(q4[0], q4[1], q4[2], q4[3]));
         let mut out3 = [0.0; 3];
         sn.imu_orientation.sense(&[0.0; 3], &mut sn.rng, &mut out3);
-        let noisy = r * UnitQuaternion::from_scaled_axis(Vector3::from(out3));
+        let noisy = delayed * UnitQuaternion::from_scaled_axis(Vector3::from(out3));
         st.imu.orientation = quat_msg(&noisy);
         sn.imu_angular_velocity.sense(
             omega_imu.as_slice(),

@@ -209,3 +209,94 @@ fn real_time_counts_misses_when_the_controller_goes_quiet() {
     // At least the 0.7 s without answers were misses (700 ticks).
     assert!(last.command_misses >= 690, "misses {}", last.command_misses);
 }
+
+/// TERRAIN_MAP carries the scenario's map error; PROCESS_STATUS comes at start.
+#[test]
+fn terrain_map_carries_the_map_error() {
+    use lcmtypes::foothold::{process_status_t, terrain_map_t};
+    let url = url(17405);
+    let mut lcm = Lcm::new(Some(&url)).unwrap();
+    let (_s1, states) = lcm
+        .subscribe_channel::<atlas_state_t>(ATLAS_STATE, Delivery::Queue(100_000))
+        .unwrap();
+    let (_s2, maps) = lcm
+        .subscribe_channel::<terrain_map_t>(sim::io::TERRAIN_MAP, Delivery::Queue(100))
+        .unwrap();
+    let (_s3, status) = lcm
+        .subscribe_channel::<process_status_t>(sim::io::PROCESS_STATUS, Delivery::Queue(100))
+        .unwrap();
+    let sc = scenario::load("lines-map-error").unwrap();
+    let mut pd = PdHold::new(&PdGains::default(), &start_posture(&sc));
+    let child = Command::new(env!("CARGO_BIN_EXE_sim"))
+        .args([
+            "--lcm-url",
+            &url,
+            "--scenario",
+            "lines-map-error",
+            "--max-time",
+            "0.2",
+        ])
+        .args(["--startup-timeout", "30"])
+        .spawn()
+        .unwrap();
+    let mut child = Killer(child);
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let mut last = -1;
+    while child.0.try_wait().unwrap().is_none() {
+        assert!(Instant::now() < deadline);
+        lcm.handle_timeout(Duration::from_millis(10)).unwrap();
+        while let Ok(r) = states.try_recv() {
+            if r.msg.utime != last {
+                last = r.msg.utime;
+                lcm.publish(ATLAS_COMMAND, pd.answer(&r.msg)).unwrap();
+            }
+        }
+    }
+    while lcm.handle_timeout(Duration::from_millis(50)).unwrap() {}
+    let map = maps.try_recv().expect("a TERRAIN_MAP").msg;
+    let published = sc.published_terrain();
+    assert_eq!(map.num_objects as usize, published.len());
+    // The map's objects differ from the truth exactly where the scenario says.
+    let truth_objects = &sc.terrain;
+    let moved: Vec<usize> = (0..truth_objects.len())
+        .filter(|&i| {
+            let p = &map.objects[i].pose.translation;
+            let c = truth_objects[i].pose().translation.vector;
+            ((p.x - c.x).powi(2) + (p.y - c.y).powi(2) + (p.z - c.z).powi(2)).sqrt() > 1e-6
+        })
+        .collect();
+    // Expected: the objects the scenario's map errors name, by their offsets.
+    assert!(!sc.map_errors.is_empty());
+    let mut expected_moved = Vec::new();
+    for (i, o) in truth_objects.iter().enumerate() {
+        let mut offset = [0.0; 3];
+        for e in &sc.map_errors {
+            assert!(!e.remove && e.rpy == [0.0; 3], "test handles offsets only");
+            if e.objects.contains(&o.name) {
+                (0..3).for_each(|k| offset[k] += e.offset[k]);
+            }
+        }
+        if offset != [0.0; 3] {
+            expected_moved.push(i);
+            let p = &map.objects[i].pose.translation;
+            let c = o.pose().translation.vector;
+            let d = [
+                p.x - c.x - offset[0],
+                p.y - c.y - offset[1],
+                p.z - c.z - offset[2],
+            ];
+            assert!(
+                d.iter().all(|v| v.abs() < 1e-9),
+                "{}: map off by {d:?} from the error",
+                o.name
+            );
+        }
+    }
+    eprintln!(
+        "map objects off the truth: {moved:?} of {}",
+        truth_objects.len()
+    );
+    assert_eq!(moved, expected_moved);
+    let st = status.try_recv().expect("a PROCESS_STATUS").msg;
+    assert_eq!(st.name, "sim");
+}
