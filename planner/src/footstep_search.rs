@@ -167,10 +167,18 @@ impl FootstepSearch<'_> {
         };
         let stride = 2.0 * p.max_step_length;
         let per_metre = p.cost_per_metre + p.cost_per_step / stride;
+        // Two lower bounds: the feet's distances (each step moves one foot
+        // at most a stride) and their headings (each step turns one foot at
+        // most twice max_step_yaw against the goal's heading); the larger counts.
         let heuristic = |side: Side, pose: &FootPose, other: &FootPose| {
-            let d1 = pose.distance_xy(&goal[side.index()]);
-            let d2 = other.distance_xy(&goal[side.other().index()]);
-            p.heuristic_weight * per_metre * (d1 + d2)
+            let (g1, g2) = (&goal[side.index()], &goal[side.other().index()]);
+            let d = pose.distance_xy(g1) + other.distance_xy(g2);
+            let turn = crate::types::wrap_angle(pose.yaw - g1.yaw).abs()
+                + crate::types::wrap_angle(other.yaw - g2.yaw).abs();
+            let by_distance = per_metre * d;
+            let by_turning = (p.cost_per_step + p.cost_per_radian * p.max_step_yaw) * turn
+                / (2.0 * p.max_step_yaw);
+            p.heuristic_weight * by_distance.max(by_turning)
         };
 
         let mut nodes: Vec<Node> = Vec::with_capacity(8192);

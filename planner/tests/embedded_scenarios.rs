@@ -352,3 +352,70 @@ fn map_error_shifts_the_expected_line_by_two_centimetres() {
         );
     }
 }
+
+#[test]
+fn turning_sideways_and_backward_goals_are_reached_on_flat() {
+    let s = scenario::embedded("flat").unwrap();
+    let t = s.geometry();
+    let params = PlannerParameters::default();
+    for goal in [
+        [1.0, 1.0, std::f64::consts::FRAC_PI_2],
+        [0.0, -0.8, 0.0],
+        [-0.6, 0.0, 0.0],
+        [0.0, 0.0, 3.0],
+    ] {
+        let mut req = request_for_scenario(&s, 1).unwrap();
+        req.task = planner::Task::Goal {
+            x: goal[0],
+            y: goal[1],
+            yaw: goal[2],
+        };
+        let p = plan(&req, &t, &params);
+        assert_eq!(p.status, PlanStatus::Ok, "{goal:?}: {}", p.reason);
+        let feet = planner::footstep_search::goal_feet(goal[0], goal[1], goal[2], &params);
+        for side in [Side::Left, Side::Right] {
+            let last = p.steps.iter().rev().find(|st| st.side == side).unwrap();
+            assert!(
+                last.pose.distance_xy(&feet[side.index()]) < 0.01,
+                "{goal:?}"
+            );
+        }
+        // Every step respects the reach limits relative to the other foot.
+        let mut current = p.start_feet;
+        for st in &p.steps {
+            let stance = current[st.side.other().index()];
+            planner::step_reach::check_reach(&stance, st.side, &st.pose, &params).unwrap();
+            current[st.side.index()] = st.pose;
+        }
+    }
+}
+
+#[test]
+fn swing_height_clears_the_terrain_between_footholds() {
+    let s = scenario::embedded("lines").unwrap();
+    let t = s.geometry();
+    let params = PlannerParameters::default();
+    let p = plan(&request_for_scenario(&s, 1).unwrap(), &t, &params);
+    let mut current = p.start_feet;
+    for st in &p.steps {
+        let from = current[st.side.index()];
+        let top = from.z.max(st.pose.z);
+        assert!(st.swing_height >= params.swing_height - 1e-12);
+        // Sampled independently along the straight path, every 1 cm.
+        let n = (from.distance_xy(&st.pose) / 0.01).ceil() as usize + 1;
+        for k in 0..=n {
+            let u = k as f64 / n as f64;
+            let (x, y) = (
+                from.x + u * (st.pose.x - from.x),
+                from.y + u * (st.pose.y - from.y),
+            );
+            if let Some((z, _)) = t.height_at(x, y) {
+                assert!(
+                    top + st.swing_height >= z + params.swing_height - 0.01,
+                    "swing at ({x}, {y}) clears {z}"
+                );
+            }
+        }
+        current[st.side.index()] = st.pose;
+    }
+}

@@ -216,3 +216,17 @@ fn planner_process_answers_every_request_over_lcm_and_keeps_serving() {
         "the planner still runs"
     );
 }
+
+#[test]
+fn help_names_the_lcm_url_option() {
+    let out = Command::new(env!("CARGO_BIN_EXE_planner"))
+        .arg("--help")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("--lcm-url") && text.contains("LCM_DEFAULT_URL"),
+        "{text}"
+    );
+}

@@ -326,3 +326,49 @@ fn a_sole_rim_on_a_45_degree_face_is_no_support() {
     let r = support_region(&t, &SoleShape::atlas(), &wedged, &settings, &mut sc);
     assert_eq!(r.kind, FootholdKind::Empty, "{r:?}");
 }
+
+#[test]
+fn the_cli_lists_dumps_and_checks() {
+    let exe = env!("CARGO_BIN_EXE_scenario");
+    let out = std::process::Command::new(exe)
+        .arg("list")
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    for name in names() {
+        assert!(text.contains(name), "{text}");
+    }
+    let out = std::process::Command::new(exe)
+        .args(["dump", "point"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let dir = std::env::temp_dir().join(format!("scenario-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = dir.join("point.toml");
+    std::fs::write(&good, &out.stdout).unwrap();
+    let ok = std::process::Command::new(exe)
+        .arg("check")
+        .arg(&good)
+        .output()
+        .unwrap();
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let bad = dir.join("bad.toml");
+    let text = String::from_utf8(out.stdout)
+        .unwrap()
+        .replacen("time_limit", "time_limt", 1);
+    std::fs::write(&bad, text).unwrap();
+    let err = std::process::Command::new(exe)
+        .arg("check")
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert!(!err.status.success());
+    let msg = String::from_utf8(err.stderr).unwrap();
+    assert!(msg.contains("time_limt") && msg.contains("line"), "{msg}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
