@@ -419,3 +419,18 @@ fn swing_height_clears_the_terrain_between_footholds() {
         current[st.side.index()] = st.pose;
     }
 }
+
+#[test]
+fn partial_blocks_give_partial_footholds() {
+    let (kinds, steps) = kinds_of("partial");
+    let partial: Vec<&PlannedStep> = steps
+        .iter()
+        .filter(|s| s.foothold.kind == FootholdKind::Partial)
+        .collect();
+    assert!(partial.len() >= 4, "{kinds:?}");
+    for s in partial {
+        assert!(s.explore);
+        let a = polygon::area(&s.foothold.vertices_sole);
+        assert!(a > 0.004 && a < 0.98 * 0.227 * 0.133887, "{a}");
+    }
+}

@@ -18,7 +18,7 @@ pub const LINE_EDGE_HEIGHT: f64 = 0.06;
 pub const PIT_FLOOR_Z: f64 = -0.5;
 
 /// Names and one-line descriptions of the embedded scenarios.
-pub const EMBEDDED: [(&str, &str); 7] = [
+pub const EMBEDDED: [(&str, &str); 8] = [
     ("flat", "flat ground, walk 2 m forward"),
     (
         "lines",
@@ -41,6 +41,10 @@ pub const EMBEDDED: [(&str, &str); 7] = [
         "full footholds for the right foot, 2x2 cm posts for the left",
     ),
     ("push", "flat ground walk with a lateral and a forward push"),
+    (
+        "partial",
+        "cinder blocks on their side, crosswise over a pit: each covers 2/3 of the sole",
+    ),
 ];
 
 /// Names of the embedded scenarios.
@@ -62,6 +66,7 @@ pub fn embedded(name: &str) -> Result<Scenario, ScenarioError> {
         "random-lines" => random_lines(7),
         "point" => point(),
         "push" => push(),
+        "partial" => partial(),
         _ => {
             return Err(ScenarioError::UnknownName {
                 name: name.to_string(),
@@ -214,6 +219,38 @@ fn point() -> Result<ScenarioBuilder, ScenarioError> {
             &format!("post-{i}"),
             [x_in + 0.25 + 0.4 * i as f64, 0.5 * LINE_ROW_SPACING, 0.0],
         );
+    }
+    Ok(b)
+}
+
+/// Cinder blocks standing on their side (0.15 m of their top along x), one
+/// per step: the sole (0.227 m long) always overhangs, so every foothold
+/// in the section is partial.
+fn partial() -> Result<ScenarioBuilder, ScenarioError> {
+    let x_in = 0.35;
+    let per_side = 4;
+    let x_out = x_in + 0.25 + 0.5 * per_side as f64;
+    let mut b = pit(Scenario::builder("partial"), x_in, x_out)
+        .description(
+            "Cinder blocks on their side, crosswise over a pit; each covers about 2/3 of the sole.",
+        )
+        .goal(x_out + 0.45, 0.0, 0.0)
+        .expected_steps(12)
+        .time_limit(90.0);
+    for i in 0..per_side {
+        for (side, y, dx) in [
+            ("left", 0.5 * LINE_ROW_SPACING, 0.25),
+            ("right", -0.5 * LINE_ROW_SPACING, 0.5),
+        ] {
+            let x = x_in + dx + 0.5 * i as f64;
+            b = b.object(crate::terrain::TerrainObject {
+                name: format!("{side}-{i}"),
+                kind: crate::terrain::ObjectKind::Block,
+                center: [x, y, -0.20],
+                rpy: [0.0; 3],
+                size: [0.15, 0.40, 0.40],
+            });
+        }
     }
     Ok(b)
 }

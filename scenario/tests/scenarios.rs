@@ -10,7 +10,7 @@ use scenario::{
 
 #[test]
 fn every_embedded_scenario_builds_and_round_trips_through_toml() {
-    assert!(names().len() >= 7);
+    assert!(names().len() >= 8);
     for name in names() {
         let s = embedded(name).unwrap_or_else(|e| panic!("{name}: {e}"));
         let text = to_toml_string(&s).unwrap();
