@@ -11,8 +11,9 @@
 mod common;
 
 use std::hint::black_box;
+use std::io::{BufRead, BufReader, Write};
 use std::path::PathBuf;
-use std::process::Command;
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
 use std::time::Instant;
 
 use common::{atlas_samples, input_from, wide_limits, ReferenceQp};
@@ -113,25 +114,19 @@ fn timing(mut samples_ns: Vec<u64>) -> Timing {
     }
 }
 
-fn time_path(
-    n: usize,
+/// Times `k` single solves, keeping the last solution.
+fn time_solves(
+    k: usize,
+    samples: &mut Vec<u64>,
+    last: &mut Option<QpSolution>,
     mut solve: impl FnMut() -> QpSolution,
-    r: &ReferenceQp,
-) -> (Timing, f64, f64) {
-    for _ in 0..20 {
-        solve();
-    }
-    let mut samples = Vec::with_capacity(n);
-    let mut last = None;
-    for _ in 0..n {
+) {
+    for _ in 0..k {
         let t0 = Instant::now();
         let s = solve();
         samples.push(t0.elapsed().as_nanos() as u64);
-        last = Some(s);
+        *last = Some(s);
     }
-    let s = last.expect("n > 0");
-    let x = DVector::from_iterator(r.h.nrows(), s.vdot.iter().chain(s.rho.iter()).copied());
-    (timing(samples), r.objective(&x), (&x - &r.x_ref).amax())
 }
 
 fn python() -> PathBuf {
@@ -146,57 +141,134 @@ fn python() -> PathBuf {
     path
 }
 
-fn percentile_table(r: &ReferenceQp, n: usize) {
+/// The baselines in a Python process that times them on request, so that their samples
+/// interleave with ours round by round and share the machine's load.
+struct Baselines {
+    child: Child,
+    stdin: ChildStdin,
+    stdout: BufReader<ChildStdout>,
+}
+
+impl Baselines {
+    fn start() -> Self {
+        let script = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/qp_baselines.py");
+        let json_path = common::reference_dir().join("wbc_qp_atlas_tick.json");
+        let mut child = Command::new(python())
+            .arg(script)
+            .arg("--serve")
+            .arg(&json_path)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .spawn()
+            .expect("python starts");
+        let stdin = child.stdin.take().expect("piped");
+        let stdout = BufReader::new(child.stdout.take().expect("piped"));
+        let mut b = Self {
+            child,
+            stdin,
+            stdout,
+        };
+        let line = b.line();
+        assert_eq!(
+            line.trim(),
+            "ready",
+            "qp_baselines.py did not start (needs numpy, quadprog, proxsuite: run scripts/python-env.sh)"
+        );
+        b
+    }
+
+    fn line(&mut self) -> String {
+        let mut line = String::new();
+        self.stdout.read_line(&mut line).expect("read baseline output");
+        line
+    }
+
+    fn request(&mut self, cmd: &str) -> Value {
+        writeln!(self.stdin, "{cmd}").expect("write to baselines");
+        self.stdin.flush().expect("flush");
+        let line = self.line();
+        serde_json::from_str(&line)
+            .unwrap_or_else(|e| panic!("qp_baselines.py answered {line:?} to {cmd:?}: {e}"))
+    }
+}
+
+impl Drop for Baselines {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+const OURS: [&str; 3] = [
+    "a dense, default settings",
+    "b reused, no IR/equilibration",
+    "c reduced (vdot eliminated)",
+];
+const THEIRS: [(&str, &str); 3] = [
+    ("quadprog_cold", "quadprog, cold"),
+    ("proxsuite_warm", "proxsuite, warm (own previous solution)"),
+    ("proxsuite_cold", "proxsuite, cold"),
+];
+
+fn percentile_table(r: &ReferenceQp, rounds: usize, k: usize) {
     let qp = r.structured();
     let settings = QpSolverSettings::default();
-    let mut rows: Vec<(String, Timing, f64, f64)> = Vec::new();
     let mut dense = DenseSolve::new(settings.clone());
-    let (t, f, dx) = time_path(n, || dense.solve(&qp).expect("solves").clone(), r);
-    rows.push(("a dense, default settings".into(), t, f, dx));
     let mut reused = ReusedSolve::new(settings.clone());
-    let (t, f, dx) = time_path(n, || reused.solve(&qp).expect("solves").clone(), r);
-    rows.push(("b reused, no IR/equilibration".into(), t, f, dx));
     let mut reduced = ReducedSolve::new(settings.clone());
-    let (t, f, dx) = time_path(n, || reduced.solve(&qp).expect("solves").clone(), r);
-    rows.push(("c reduced (v̇ eliminated)".into(), t, f, dx));
+    for _ in 0..20 {
+        dense.solve(&qp).expect("solves");
+        reused.solve(&qp).expect("solves");
+        reduced.solve(&qp).expect("solves");
+    }
+    let mut baselines = Baselines::start();
+    let mut ours: Vec<(Vec<u64>, Option<QpSolution>)> = vec![(Vec::new(), None); 3];
+    let mut theirs: Vec<Vec<u64>> = vec![Vec::new(); 3];
+    for _ in 0..rounds {
+        let (s, l) = &mut ours[0];
+        time_solves(k, s, l, || dense.solve(&qp).expect("solves").clone());
+        let (s, l) = &mut ours[1];
+        time_solves(k, s, l, || reused.solve(&qp).expect("solves").clone());
+        let (s, l) = &mut ours[2];
+        time_solves(k, s, l, || reduced.solve(&qp).expect("solves").clone());
+        let v = baselines.request(&format!("run {k}"));
+        for (i, (key, _)) in THEIRS.iter().enumerate() {
+            theirs[i].extend(
+                v[*key]
+                    .as_array()
+                    .expect("samples")
+                    .iter()
+                    .map(|t| t.as_u64().expect("ns")),
+            );
+        }
+    }
+    let accuracy = baselines.request("result");
 
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/qp_baselines.py");
-    let json_path = common::reference_dir().join("wbc_qp_atlas_tick.json");
-    let out = Command::new(python())
-        .arg(script)
-        .arg(&json_path)
-        .arg(n.to_string())
-        .output()
-        .expect("python runs");
-    assert!(
-        out.status.success(),
-        "qp_baselines.py failed (needs numpy, quadprog, proxsuite; run scripts/python-env.sh): {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: Value = serde_json::from_slice(&out.stdout).expect("baseline JSON");
-    for (key, label) in [
-        ("quadprog_cold", "quadprog, cold"),
-        ("proxsuite_warm", "proxsuite, warm (own previous solution)"),
-        ("proxsuite_cold", "proxsuite, cold"),
-    ] {
-        let s = &v[key];
-        let t = Timing {
-            median_us: s["median_us"].as_f64().expect("median"),
-            p99_us: s["p99_us"].as_f64().expect("p99"),
-        };
+    let mut rows: Vec<(String, Timing, f64, f64)> = Vec::new();
+    for (i, (samples, last)) in ours.into_iter().enumerate() {
+        let s = last.expect("rounds > 0");
+        let x = DVector::from_iterator(r.h.nrows(), s.vdot.iter().chain(s.rho.iter()).copied());
         rows.push((
-            label.into(),
-            t,
-            s["objective"].as_f64().expect("objective"),
-            s["max_dx"].as_f64().expect("max_dx"),
+            OURS[i].to_string(),
+            timing(samples),
+            r.objective(&x),
+            (&x - &r.x_ref).amax(),
         ));
     }
-    let base = rows
-        .iter()
-        .find(|r| r.0.starts_with("quadprog"))
-        .map(|r| r.1.median_us)
-        .expect("quadprog row");
-    println!("\nwbc_qp_atlas_tick: {n} solves each, µs (ratio = median / quadprog median)");
+    for (i, (key, label)) in THEIRS.iter().enumerate() {
+        let a = &accuracy[*key];
+        rows.push((
+            label.to_string(),
+            timing(std::mem::take(&mut theirs[i])),
+            a["objective"].as_f64().expect("objective"),
+            a["max_dx"].as_f64().expect("max_dx"),
+        ));
+    }
+    let base = rows[3].1.median_us;
+    println!(
+        "\nwbc_qp_atlas_tick: {} solves each, interleaved in {rounds} rounds; µs; ratio = median / quadprog median",
+        rounds * k
+    );
     println!(
         "{:<42} {:>10} {:>10} {:>7}  {:>10} {:>9}",
         "solver", "median", "p99", "ratio", "obj rel", "max|dx|"
@@ -210,6 +282,7 @@ fn percentile_table(r: &ReferenceQp, n: usize) {
             t.median_us / base
         );
         assert!(rel.abs() < 1e-6, "{name} did not reach the reference optimum ({rel:e})");
+        assert!(*dx < 4e-3, "{name} is {dx:e} from the reference solution");
     }
 }
 
@@ -220,5 +293,9 @@ fn main() {
     let mut c = Criterion::default().configure_from_args();
     criterion_benches(&mut c, &r);
     c.final_summary();
-    percentile_table(&r, if full { 3000 } else { 30 });
+    if full {
+        percentile_table(&r, 60, 50);
+    } else {
+        percentile_table(&r, 2, 5);
+    }
 }
