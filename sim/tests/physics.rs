@@ -293,3 +293,59 @@ fn identical_runs_are_deterministic() {
     assert!(a.iter().any(|s| s.2 > 0), "the robot must touch the ground");
     assert!(a == b, "two identical runs diverged");
 }
+
+/// The ground's wrench on a foot (the F/T sensor's reading) balances what
+/// holds the foot still: the weight, a sideways push (friction opposes it),
+/// and the push's moment (the CoP moves). Checks the friction sign.
+#[test]
+fn foot_wrench_balances_the_load() {
+    let mass = 50.0;
+    let body = sole_box_body(mass);
+    let ground = TerrainBox {
+        pose_world: Isometry3::translation(0.0, 0.0, -0.05),
+        size: [2.0, 2.0, 0.1],
+    };
+    let mut world = World::new(&WorldSettings::default(), &body, &[ground]).unwrap();
+    world.set_base(&base_at(Isometry3::translation(
+        0.0,
+        0.0,
+        -atlas::SOLE_Z_IN_FOOT,
+    )));
+    // 100 N along +x at the sole centre height: below μ m g = 392 N, so it sticks.
+    let push = Vector3::new(100.0, 0.0, 0.0);
+    let mut truth = FootTruth::default();
+    for _ in 0..1000 {
+        let b = world.base();
+        let at = b.pose_world * Point3::new(0.023, 0.0, atlas::SOLE_Z_IN_FOOT + 0.05);
+        world.add_external_force(-1, &push, &at);
+        world.step();
+    }
+    let b = world.base();
+    truth.update(
+        world.contacts(),
+        -1,
+        &sole_pose(&b.pose_world, atlas::SOLE_Z_IN_FOOT),
+    );
+    eprintln!(
+        "foot wrench (sole frame): force {:?}, torque {:?}; base x {:.2e} m",
+        truth.force_sole.as_slice(),
+        truth.torque_sole.as_slice(),
+        b.pose_world.translation.x
+    );
+    assert!(b.pose_world.translation.x.abs() < 1e-3, "the foot slid");
+    let f = truth.force_sole;
+    assert!((f.z - mass * 9.81).abs() < 0.01 * mass * 9.81, "fz {}", f.z);
+    assert!(
+        (f.x + 100.0).abs() < 1.0,
+        "friction must oppose the push: fx {}",
+        f.x
+    );
+    assert!(f.y.abs() < 1.0);
+    // Moment balance about the sole origin: the push acts 0.05 m above the
+    // sole (gravity acts on the sole's normal), so the ground's torque is
+    // -0.05 * 100 about y and the CoP, -tau_y / f_z, sits 5 N m / f_z ahead.
+    let cop_x = -truth.torque_sole.y / f.z;
+    let expected = 100.0 * 0.05 / f.z;
+    eprintln!("CoP x {cop_x:.4} m, expected {expected:.4} m");
+    assert!((cop_x - expected).abs() < 2e-3, "CoP {cop_x} vs {expected}");
+}
