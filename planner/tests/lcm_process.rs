@@ -215,6 +215,29 @@ fn planner_process_answers_every_request_over_lcm_and_keeps_serving() {
         planner.0.try_wait().unwrap().is_none(),
         "the planner still runs"
     );
+
+    // A request bigger than one UDP datagram (inline terrain of 600 posts
+    // off to the side) is reassembled and answered.
+    let mut b = scenario::Scenario::builder("big")
+        .ground(0.0)
+        .goal(1.0, 0.0, 0.0);
+    for i in 0..600 {
+        b = b.post(
+            &format!("p{i}"),
+            [(i % 30) as f64 * 0.1, 3.0 + (i / 30) as f64 * 0.1, 0.3],
+        );
+    }
+    let big = b.build().unwrap();
+    let mut m = request("flat", 102, [1.0, 0.0, 0.0], true);
+    m.terrain = to_terrain_map(&big.terrain, 0, 0);
+    let size = m.encode().unwrap().len();
+    assert!(size > 65_536, "request of {size} bytes");
+    lcm.publish(FOOTSTEP_PLAN_REQUEST, &m).unwrap();
+    let p = wait_for(&mut lcm, &plans, Duration::from_secs(5), |p| {
+        p.request_id == 102
+    })
+    .expect("an answer to the big request");
+    assert_eq!(p.status, footstep_plan_t::STATUS_OK, "{}", p.reason);
 }
 
 #[test]
