@@ -124,11 +124,14 @@ pub struct Heartbeat {
     /// OR of the faults seen over the last second.
     pub faults_seen: i32,
     pub valid: bool,
+    /// Wall time since the last ATLAS_STATE [s] (`None`: none yet).
+    pub input_age_s: Option<f64>,
 }
 
 /// PROCESS_STATUS: ERROR while there is no valid estimate, WARN when inputs
-/// were faulty in the last second, else OK.
+/// were faulty in the last second or stopped coming, else OK.
 pub fn process_status(h: &Heartbeat) -> process_status_t {
+    let stale = h.input_age_s.filter(|&a| a > 1.0);
     let (health, message) = if h.ticks > 0 && !h.valid {
         (
             process_status_t::HEALTH_ERROR,
@@ -146,6 +149,11 @@ pub fn process_status(h: &Heartbeat) -> process_status_t {
         (
             process_status_t::HEALTH_WARN,
             "waiting for ATLAS_STATE".to_string(),
+        )
+    } else if let Some(age) = stale {
+        (
+            process_status_t::HEALTH_WARN,
+            format!("no ATLAS_STATE for {age:.1} s"),
         )
     } else {
         (process_status_t::HEALTH_OK, "ok".to_string())
@@ -212,6 +220,27 @@ mod tests {
         let q = e.pelvis_orientation_world.quaternion();
         assert_eq!((back.pose.rotation.w, back.pose.rotation.x), (q.w, q.i));
         assert_eq!(back.twist.linear_velocity.x, 0.5);
+    }
+
+    #[test]
+    fn heartbeat_health_follows_the_inputs() {
+        let mut h = Heartbeat::default();
+        assert_eq!(process_status(&h).health, process_status_t::HEALTH_WARN);
+        h.ticks = 10;
+        assert_eq!(process_status(&h).health, process_status_t::HEALTH_ERROR);
+        h.valid = true;
+        h.input_age_s = Some(0.001);
+        assert_eq!(process_status(&h).health, process_status_t::HEALTH_OK);
+        h.input_age_s = Some(3.0);
+        let s = process_status(&h);
+        assert_eq!(s.health, process_status_t::HEALTH_WARN);
+        assert!(s.message.contains("no ATLAS_STATE"), "{}", s.message);
+        h.input_age_s = Some(0.0);
+        h.faults_seen = crate::faults::GAP | crate::faults::NONFINITE;
+        let s = process_status(&h);
+        assert_eq!(s.health, process_status_t::HEALTH_WARN);
+        assert!(s.message.contains("nonfinite gap"), "{}", s.message);
+        assert_eq!(s.name, "estimator");
     }
 
     #[test]

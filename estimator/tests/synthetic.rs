@@ -175,10 +175,10 @@ fn run_loaded<K: LegKinematics>(
             assert_eq!(status.faults, 0, "tick {k}");
         }
         // The Schmitt trigger follows the load (the sensed force is noisy).
-        for side in 0..2 {
-            if weight[side] > 100.0 {
+        for (side, w) in weight.iter().enumerate() {
+            if *w > 100.0 {
                 assert!(status.in_contact[side], "tick {k} side {side}");
-            } else if weight[side] < 10.0 {
+            } else if *w < 10.0 {
                 assert!(!status.in_contact[side], "tick {k} side {side}");
             }
         }

@@ -67,6 +67,7 @@ fn main() -> Result<()> {
     let mut beat = Heartbeat::default();
     let mut ticks_at_beat = 0i64;
     let mut faults_seen = 0i32;
+    let mut last_input: Option<Instant> = None;
     let publish_beat = |lcm: &Lcm, beat: &Heartbeat| {
         if let Err(e) = lcm.publish(io::PROCESS_STATUS, &io::process_status(beat)) {
             eprintln!("estimator: publishing PROCESS_STATUS: {e}");
@@ -83,6 +84,7 @@ fn main() -> Result<()> {
             .context("LCM handle")?;
         while let Ok(received) = rx.try_recv() {
             let t0 = Instant::now();
+            last_input = Some(t0);
             let (state, status) = est.step(&io::sensors_from_atlas_state(&received.msg));
             io::fill_robot_state(state, &mut robot_state);
             let mut status_msg = io::estimator_status(status);
@@ -105,6 +107,7 @@ fn main() -> Result<()> {
             beat.rate_hz = (beat.ticks - ticks_at_beat) as f64 / since.as_secs_f64();
             beat.decode_errors = sub.stats().decode_errors() as i64;
             beat.faults_seen = faults_seen;
+            beat.input_age_s = last_input.map(|t| t.elapsed().as_secs_f64());
             publish_beat(&lcm, &beat);
             ticks_at_beat = beat.ticks;
             faults_seen = 0;
