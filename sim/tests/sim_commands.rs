@@ -91,3 +91,32 @@ fn a_bad_command_is_not_applied() {
     assert!(sim.step(Actuation::Command(&cmd)).is_err());
     assert!(sim.truth.joint_torque.iter().all(|t| t.is_finite()));
 }
+
+/// Every embedded scenario builds, places the robot on its terrain without
+/// penetration, and steps with finite state.
+#[test]
+fn every_embedded_scenario_runs() {
+    for name in scenario::names() {
+        let scenario = scenario::load(name).unwrap();
+        let mut pd = PdHold::new(&PdGains::default(), &start_posture(&scenario));
+        let mut sim =
+            Sim::new(scenario, SimSettings::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        run(&mut sim, &mut pd, 200);
+        let t = &sim.truth;
+        let p = &t.pelvis_pose.translation;
+        assert!(
+            p.x.is_finite() && p.y.is_finite() && p.z.is_finite(),
+            "{name}"
+        );
+        assert!(t.joint_position.iter().all(|q| q.is_finite()), "{name}");
+        let load: f64 = t.feet.iter().map(|f| f.normal_force).sum();
+        eprintln!(
+            "{name}: pelvis z {:.3}, feet {} + {} vertices, {load:.0} N, fallen {}",
+            p.z, t.feet[0].num_vertices, t.feet[1].num_vertices, t.fallen
+        );
+        assert!(
+            load > 0.5 * 182.0 * 9.81,
+            "{name}: the feet carry only {load} N"
+        );
+    }
+}
