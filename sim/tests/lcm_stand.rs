@@ -122,22 +122,41 @@ fn pd_hold_stands_ten_seconds_with_little_drift() {
     assert!(drift < 0.01, "pelvis drifted {drift} m");
 }
 
+/// Left foot on a 45° edge, right foot on a platform (as in `edge_truth`),
+/// written as a scenario file for the sim binary.
+fn edge_scenario_file() -> std::path::PathBuf {
+    let s = scenario::Scenario::builder("edge-determinism")
+        .ground(0.0)
+        .line_block("edge", [0.02, 0.5 * 0.223, 0.06], 60f64.to_radians(), 1.0)
+        .platform("platform", [-0.3, 0.3], [-0.3, -0.03], 0.06)
+        .build()
+        .unwrap();
+    let path = std::env::temp_dir().join(format!("foothold-sim-edge-{}.toml", std::process::id()));
+    std::fs::write(&path, scenario::to_toml_string(&s).unwrap()).unwrap();
+    path
+}
+
 #[test]
 fn two_lockstep_runs_give_identical_truth() {
-    let a = run_stand(17402, "lines", 2.0);
-    let b = run_stand(17403, "lines", 2.0);
+    let file = edge_scenario_file();
+    let name = file.to_str().unwrap();
+    let a = run_stand(17402, name, 2.0);
+    let b = run_stand(17403, name, 2.0);
+    let _ = std::fs::remove_file(&file);
     assert!(a.len() >= 2000, "run a: {} ticks", a.len());
     assert_eq!(a.len(), b.len(), "different numbers of ticks");
     for ((ta, ma), (tb, mb)) in a.iter().zip(&b) {
         assert_eq!(ta, tb);
         assert!(ma == mb, "SIM_TRUTH differs at utime {ta}");
     }
-    // The scenario puts feet on edges: the truth must show line contacts.
+    // The left foot is on the edge: the stream carries a line contact.
     let last = decode(a.values().last().unwrap());
     eprintln!(
-        "lines after 2 s: left {:?}, right {:?}, fallen {}",
-        last.feet[0].vertices, last.feet[1].vertices, last.fallen
+        "edge after 2 s: left {:?}, right {} vertices, fallen {}",
+        last.feet[0].vertices, last.feet[1].num_vertices, last.fallen
     );
+    assert_eq!(last.feet[0].num_vertices, 2);
+    assert!(!last.fallen);
 }
 
 /// Real time: the sim keeps the wall-clock pace when the controller stops
