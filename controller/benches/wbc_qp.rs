@@ -41,7 +41,10 @@ fn standing_tick() -> WbcInput {
         pelvis.jacobian[(r, 3 + r)] = 1.0;
     }
     input.tasks.push(pelvis);
-    for (f, cop) in [Vector2::new(0.02, 0.0), Vector2::new(0.0, -0.01)].iter().enumerate() {
+    for (f, cop) in [Vector2::new(0.02, 0.0), Vector2::new(0.0, -0.01)]
+        .iter()
+        .enumerate()
+    {
         input.feet[f].cop_desired_sole = Some(*cop);
         input.feet[f].fz_previous = Some(900.0);
     }
@@ -80,7 +83,12 @@ fn criterion_benches(c: &mut Criterion, r: &ReferenceQp) {
     });
     let mut reduced_bounded = ReducedSolve::new(settings.clone());
     g.bench_function("c_reduced_3_active_vdot_bounds", |b| {
-        b.iter(|| reduced_bounded.solve(black_box(&bounded)).expect("solves").objective)
+        b.iter(|| {
+            reduced_bounded
+                .solve(black_box(&bounded))
+                .expect("solves")
+                .objective
+        })
     });
     g.finish();
 
@@ -130,9 +138,11 @@ fn time_solves(
 }
 
 fn python() -> PathBuf {
-    let path = std::env::var_os("FOOTHOLD_PYTHON").map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.venv/bin/python"))
-    });
+    let path = std::env::var_os("FOOTHOLD_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.venv/bin/python"))
+        });
     assert!(
         path.exists(),
         "python interpreter {} missing: run scripts/python-env.sh (needs numpy, quadprog, proxsuite)",
@@ -179,7 +189,9 @@ impl Baselines {
 
     fn line(&mut self) -> String {
         let mut line = String::new();
-        self.stdout.read_line(&mut line).expect("read baseline output");
+        self.stdout
+            .read_line(&mut line)
+            .expect("read baseline output");
         line
     }
 
@@ -281,7 +293,10 @@ fn percentile_table(r: &ReferenceQp, rounds: usize, k: usize) {
             t.p99_us,
             t.median_us / base
         );
-        assert!(rel.abs() < 1e-6, "{name} did not reach the reference optimum ({rel:e})");
+        assert!(
+            rel.abs() < 1e-6,
+            "{name} did not reach the reference optimum ({rel:e})"
+        );
         assert!(*dx < 4e-3, "{name} is {dx:e} from the reference solution");
     }
 }

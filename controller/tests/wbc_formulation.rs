@@ -310,7 +310,7 @@ fn inverse_dynamics_of_the_qp_solution_needs_no_floating_base_wrench() {
                 ]
             })
             .collect();
-        let contacts: Vec<ContactForce> = sample
+        let contacts: Vec<ContactForce<_, _>> = sample
             .feet
             .iter()
             .zip(&wrenches)
@@ -356,7 +356,7 @@ fn inverse_dynamics_rejects_bad_input() {
     ));
     let nan = DVector::from_element(3, f64::NAN);
     assert!(matches!(
-        inverse_dynamics(&m, &h, &nan, &[], &mut tau),
+        inverse_dynamics(&m, &h, &nan, &bad[..0], &mut tau),
         Err(WbcError::NonFiniteInput(_))
     ));
 }

@@ -209,4 +209,3 @@ pub fn input_from(sample: &AtlasSample, hdot_desired: Vector3<f64>) -> WbcInput 
     input.qd_joints.copy_from(&sample.v.rows(6, NV - 6));
     input
 }
-
