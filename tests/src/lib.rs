@@ -5,6 +5,8 @@
 //! no traffic leaves the host (ttl=0, group routed to `lo`). Children are killed when
 //! their guard drops, including when a test panics.
 
+pub mod session;
+
 use anyhow::{bail, Context, Result};
 use std::net::UdpSocket;
 use std::path::PathBuf;
