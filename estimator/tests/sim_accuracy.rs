@@ -19,7 +19,6 @@ use lcmtypes::bot_core::{atlas_command_t, robot_state_t};
 use lcmtypes::foothold::{atlas_state_t, estimator_status_t, process_status_t, sim_truth_t};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
-const URL: &str = "udpm://239.255.76.67:17710?ttl=0";
 const STAND_S: f64 = 10.5;
 const END_S: f64 = 16.5;
 const SETTLE_S: f64 = 0.5;
@@ -131,46 +130,68 @@ fn v3(v: &lcmtypes::bot_core::vector_3d_t) -> Vector3<f64> {
     Vector3::new(v.x, v.y, v.z)
 }
 
-#[test]
-fn accuracy_against_sim_truth_with_default_noise() {
+/// What one multi-process session recorded.
+struct Session {
+    est: Vec<robot_state_t>,
+    truth: HashMap<i64, sim_truth_t>,
+    /// Estimates older than the newest ATLAS_STATE by more than one tick.
+    stale: usize,
+    /// Faults other than REINITIALISED seen in ESTIMATOR_STATUS.
+    status_faults: i32,
+    /// utimes of ESTIMATOR_STATUS with REINITIALISED.
+    reinitialised_at: Vec<i64>,
+    statuses: usize,
+    both_in_contact: usize,
+    process_status_seen: usize,
+}
+
+fn spawn_estimator(url: &str) -> Guard {
+    Guard(
+        "estimator",
+        Command::new(env!("CARGO_BIN_EXE_estimator"))
+            .args(["--lcm-url", url, "--run-for-s", "600"])
+            .stdout(Stdio::null())
+            .spawn()
+            .expect("spawn estimator"),
+    )
+}
+
+/// Run sim + estimator with this test as the PD helper; optionally kill and
+/// restart the estimator process once sim time passes `restart_at_s`.
+fn run_session(url: &str, restart_at_s: Option<f64>) -> Session {
     let start_joints = scenario::model::RobotStart::default().joints;
     let mut stand = [0.0; 30];
     for (k, n) in NAMES.iter().enumerate() {
         stand[k] = start_joints.get(*n).copied().unwrap_or(0.0);
     }
 
-    let mut lcm = Lcm::new(Some(URL))
+    let mut lcm = Lcm::new(Some(url))
         .expect("LCM on the test URL (is the route 239.255.0.0/16 dev lo installed?)");
+    let q = Delivery::Queue(1 << 16);
     let (_s1, est_rx) = lcm
-        .subscribe_channel::<robot_state_t>("EST_ROBOT_STATE", Delivery::Queue(1 << 16))
+        .subscribe_channel::<robot_state_t>("EST_ROBOT_STATE", q)
         .unwrap();
     let (_s2, truth_rx) = lcm
-        .subscribe_channel::<sim_truth_t>("SIM_TRUTH", Delivery::Queue(1 << 16))
+        .subscribe_channel::<sim_truth_t>("SIM_TRUTH", q)
         .unwrap();
     let (_s3, atlas_rx) = lcm
-        .subscribe_channel::<atlas_state_t>("ATLAS_STATE", Delivery::Queue(1 << 16))
+        .subscribe_channel::<atlas_state_t>("ATLAS_STATE", q)
         .unwrap();
     let (_s4, status_rx) = lcm
-        .subscribe_channel::<estimator_status_t>("ESTIMATOR_STATUS", Delivery::Queue(1 << 16))
+        .subscribe_channel::<estimator_status_t>("ESTIMATOR_STATUS", q)
         .unwrap();
     let (_s5, proc_rx) = lcm
         .subscribe_channel::<process_status_t>("PROCESS_STATUS", Delivery::Queue(1024))
         .unwrap();
 
-    let _est = Guard(
-        "estimator",
-        Command::new(env!("CARGO_BIN_EXE_estimator"))
-            .args(["--lcm-url", URL, "--run-for-s", "600"])
-            .stdout(Stdio::null())
-            .spawn()
-            .expect("spawn estimator"),
-    );
+    let mut estimator = Some(spawn_estimator(url));
+    let mut restart_at_s = restart_at_s;
     let mut sim = Guard(
         "sim",
         Command::new(sim_binary())
             .args([
                 "--lcm-url",
-                URL,
+                url,
                 "--scenario",
                 "flat",
                 "--lockstep",
@@ -178,6 +199,8 @@ fn accuracy_against_sim_truth_with_default_noise() {
                 &END_S.to_string(),
                 "--startup-timeout",
                 "60",
+                "--command-timeout",
+                "30",
             ])
             .stdout(Stdio::null())
             .spawn()
@@ -185,14 +208,17 @@ fn accuracy_against_sim_truth_with_default_noise() {
     );
 
     let mut cmd = command_template(&stand);
-    let mut truth: HashMap<i64, sim_truth_t> = HashMap::new();
-    let mut est: Vec<robot_state_t> = Vec::new();
+    let mut out = Session {
+        est: Vec::new(),
+        truth: HashMap::new(),
+        stale: 0,
+        status_faults: 0,
+        reinitialised_at: Vec::new(),
+        statuses: 0,
+        both_in_contact: 0,
+        process_status_seen: 0,
+    };
     let mut latest_atlas = i64::MIN;
-    let mut stale = 0usize;
-    let mut status_faults = 0i32;
-    let mut in_contact_ticks = 0usize;
-    let mut statuses = 0usize;
-    let mut proc_seen = 0usize;
     let deadline = Instant::now() + Duration::from_secs(900);
     loop {
         assert!(
@@ -204,51 +230,81 @@ fn accuracy_against_sim_truth_with_default_noise() {
             latest_atlas = latest_atlas.max(r.msg.utime);
         }
         while let Ok(r) = truth_rx.try_recv() {
-            truth.insert(r.msg.utime, r.msg);
+            out.truth.insert(r.msg.utime, r.msg);
         }
         while let Ok(r) = status_rx.try_recv() {
-            statuses += 1;
-            if r.msg.utime > 0 {
-                status_faults |=
-                    r.msg.faults & !lcmtypes::foothold::estimator_status_t::FAULT_REINITIALISED;
+            out.statuses += 1;
+            if r.msg.faults & estimator_status_t::FAULT_REINITIALISED != 0 {
+                out.reinitialised_at.push(r.msg.utime);
             }
+            out.status_faults |= r.msg.faults & !estimator_status_t::FAULT_REINITIALISED;
             if r.msg.in_contact == [true, true] {
-                in_contact_ticks += 1;
+                out.both_in_contact += 1;
             }
         }
         while let Ok(r) = proc_rx.try_recv() {
             if r.msg.name == "estimator" {
-                proc_seen += 1;
+                out.process_status_seen += 1;
             }
         }
         while let Ok(r) = est_rx.try_recv() {
             let m = r.msg;
             // At most one tick old: the estimate answers the newest sensor message.
             if m.utime < latest_atlas - 1000 {
-                stale += 1;
+                out.stale += 1;
+            }
+            if restart_at_s.is_some_and(|t| m.utime as f64 * 1e-6 >= t) {
+                // Kill the process instead of answering; the sim waits in
+                // lockstep, republishing its state for the new process.
+                restart_at_s = None;
+                drop(estimator.take());
+                estimator = Some(spawn_estimator(url));
+                continue;
             }
             cmd.utime = m.utime;
             cmd.position = posture(m.utime as f64 * 1e-6, &stand).to_vec();
             lcm.publish("ATLAS_COMMAND", &cmd).unwrap();
-            est.push(m);
+            out.est.push(m);
         }
         if let Ok(Some(status)) = sim.1.try_wait() {
             assert!(status.success(), "sim exited with {status}");
             break;
         }
     }
-    // Late messages.
     let t_end = Instant::now() + Duration::from_millis(300);
     while Instant::now() < t_end {
         lcm.handle_timeout(Duration::from_millis(10)).unwrap();
         while let Ok(r) = truth_rx.try_recv() {
-            truth.insert(r.msg.utime, r.msg);
+            out.truth.insert(r.msg.utime, r.msg);
         }
     }
+    drop(estimator);
+    out
+}
 
+#[test]
+fn accuracy_against_sim_truth_with_default_noise() {
+    let session = run_session("udpm://239.255.76.67:17710?ttl=0", None);
+    let Session {
+        est,
+        truth,
+        stale,
+        status_faults,
+        statuses,
+        both_in_contact: in_contact_ticks,
+        process_status_seen: proc_seen,
+        ..
+    } = &session;
+    let (stale, status_faults, statuses, in_contact_ticks, proc_seen) = (
+        *stale,
+        *status_faults,
+        *statuses,
+        *in_contact_ticks,
+        *proc_seen,
+    );
     // Pair estimates with truth by utime.
     let mut pairs = Vec::new();
-    for e in &est {
+    for e in est {
         if let Some(t) = truth.get(&e.utime) {
             pairs.push((e, t));
         }
@@ -322,4 +378,47 @@ fn accuracy_against_sim_truth_with_default_noise() {
     assert!(proc_seen >= 1, "no PROCESS_STATUS from the estimator");
     assert_eq!(statuses, est.len(), "one ESTIMATOR_STATUS per estimate");
     assert_eq!(status_faults, 0, "faults flagged on clean sim input");
+}
+
+/// The estimator process killed and restarted mid-session: the new process
+/// re-initialises from kinematics and is accurate again at once.
+#[test]
+fn a_restarted_estimator_reinitialises_mid_session() {
+    let restart_s = 5.0;
+    let s = run_session("udpm://239.255.76.67:17711?ttl=0", Some(restart_s));
+    assert_eq!(s.stale, 0);
+    assert_eq!(s.status_faults, 0, "no faults but the re-initialisations");
+    assert_eq!(
+        s.reinitialised_at.len(),
+        2,
+        "at start and after the restart: {:?}",
+        s.reinitialised_at
+    );
+    let t_re = s.reinitialised_at[1];
+    assert!(
+        (t_re as f64 * 1e-6 - restart_s).abs() < 0.01,
+        "re-initialised at {t_re}"
+    );
+    let after: Vec<_> = s
+        .est
+        .iter()
+        .filter(|e| e.utime >= t_re)
+        .filter_map(|e| s.truth.get(&e.utime).map(|t| (e, t)))
+        .collect();
+    assert!(after.len() > 5000);
+    let (e0, t0) = after[0];
+    let dz = (e0.pose.translation.z - t0.pelvis_pose.translation.z).abs();
+    let dori = quat(&e0.pose.rotation)
+        .angle_to(&quat(&t0.pelvis_pose.rotation))
+        .to_degrees();
+    let (mut sv, mut n) = (0.0, 0.0);
+    for (e, t) in &after {
+        sv += (v3(&e.twist.linear_velocity) - v3(&t.pelvis_twist.linear_velocity)).norm_squared();
+        n += 1.0;
+    }
+    let rms = (sv / n).sqrt();
+    eprintln!("after the restart: height error {dz:.4} m, orientation error {dori:.3} deg, velocity rms {rms:.4} m/s over {} ticks", after.len());
+    assert!(dz < 0.005, "height from kinematics: error {dz} m");
+    assert!(dori < 0.5, "orientation from the IMU: error {dori} deg");
+    assert!(rms < 0.02, "velocity rms after restart {rms}");
 }
