@@ -278,6 +278,8 @@ impl Workspace {
 
 pub struct ReducedSolve {
     settings: QpSolverSettings,
+    /// Built once: `DefaultSettings` owns strings, so building it per tick would allocate.
+    clarabel_settings: clarabel::solver::DefaultSettings<f64>,
     work: Option<Workspace>,
     solver: Option<DefaultSolver<f64>>,
     solution: QpSolution,
@@ -285,20 +287,17 @@ pub struct ReducedSolve {
 
 impl ReducedSolve {
     pub fn new(settings: QpSolverSettings) -> Self {
+        let mut clarabel_settings = fast_settings(settings.max_iter);
+        clarabel_settings.tol_gap_rel = settings.reduced_tol_gap_rel;
+        clarabel_settings.tol_gap_abs = settings.reduced_tol_gap_abs;
+        clarabel_settings.equilibrate_enable = settings.reduced_equilibrate;
         Self {
+            clarabel_settings,
             settings,
             work: None,
             solver: None,
             solution: QpSolution::zeros(0, 0),
         }
-    }
-
-    fn clarabel_settings(&self) -> clarabel::solver::DefaultSettings<f64> {
-        let mut s = fast_settings(self.settings.max_iter);
-        s.tol_gap_rel = self.settings.reduced_tol_gap_rel;
-        s.tol_gap_abs = self.settings.reduced_tol_gap_abs;
-        s.equilibrate_enable = self.settings.reduced_equilibrate;
-        s
     }
 
     pub fn solve(&mut self, qp: &WbcQp) -> Result<&QpSolution, WbcError> {
@@ -322,7 +321,6 @@ impl ReducedSolve {
     }
 
     fn solve_active_set(&mut self, qp: &WbcQp, start: Instant) -> Result<(), WbcError> {
-        let settings = self.clarabel_settings();
         let work = self.work.as_mut().expect("set by solve");
         let shape = work.shape;
         let (nv, nrho, n_eq) = (shape.nv, shape.nrho, shape.n_eq);
@@ -342,9 +340,15 @@ impl ReducedSolve {
                 None => {
                     let p = work.p_pattern.to_csc(&work.p_val);
                     let a = work.a_pattern.to_csc(&work.a_val);
-                    let solver =
-                        DefaultSolver::new(&p, &work.q, &a, &work.b, &work.cones, settings.clone())
-                            .map_err(|e| WbcError::Setup(e.to_string()))?;
+                    let solver = DefaultSolver::new(
+                        &p,
+                        &work.q,
+                        &a,
+                        &work.b,
+                        &work.cones,
+                        self.clarabel_settings.clone(),
+                    )
+                    .map_err(|e| WbcError::Setup(e.to_string()))?;
                     self.solver = Some(solver);
                 }
                 Some(solver) => {
