@@ -159,4 +159,59 @@ mod tests {
         assert!((f.qd[0] - 0.7).abs() < 1e-9);
         assert!((f.q[0] - 0.7 * 1999.0 * dt).abs() < 1e-9);
     }
+
+    /// The delay and the noise reduction with the default settings: the
+    /// velocity lags a constant acceleration by a few milliseconds, and white
+    /// encoder noise is reduced.
+    #[test]
+    fn default_design_has_small_delay_and_less_noise() {
+        let d = crate::EstimatorSettings::default();
+        let dt = d.nominal_dt_s;
+        let mk = || {
+            JointVelocityFilter::<1>::new(
+                dt,
+                d.joint_position_noise_rad,
+                d.joint_velocity_noise_rad_s,
+                d.joint_acceleration_noise,
+            )
+        };
+        // Constant acceleration, no noise: the steady velocity lag / a is the delay.
+        let a = 10.0;
+        let mut f = mk();
+        for k in 1..5000 {
+            let t = k as f64 * dt;
+            f.update(dt, &[0.5 * a * t * t], Some(&[a * t]));
+        }
+        let t = 4999.0 * dt;
+        let delay_s = (a * t - f.qd[0]) / a;
+        // White noise on both channels, zero truth: output rms / input rms.
+        let mut f = mk();
+        let mut seed = 0x1234_5678_9abc_def1u64;
+        let mut gauss = || {
+            let mut u = || {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                ((seed >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+            };
+            let (u1, u2) = (u(), u());
+            (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+        };
+        let (mut s_in, mut s_out) = (0.0, 0.0);
+        let n = 200_000;
+        for _ in 0..n {
+            let zq = gauss() * d.joint_position_noise_rad;
+            let zv = gauss() * d.joint_velocity_noise_rad_s;
+            f.update(dt, &[zq], Some(&[zv]));
+            s_in += zv * zv;
+            s_out += f.qd[0] * f.qd[0];
+        }
+        let ratio = (s_out / s_in).sqrt();
+        eprintln!(
+            "joint velocity filter: delay {:.2} ms, noise ratio {ratio:.2}",
+            delay_s * 1e3
+        );
+        assert!(delay_s > 0.0 && delay_s < 3e-3, "delay {delay_s} s");
+        assert!(ratio < 0.9, "noise ratio {ratio}");
+    }
 }
