@@ -96,7 +96,9 @@ impl<'a> Encoder<'a> {
     /// An LCM string: int32 length counting the terminating NUL, bytes, NUL.
     pub fn put_string(&mut self, s: &str) -> Result<(), EncodeError> {
         let bytes = s.as_bytes();
-        if let Some(position) = bytes.iter().position(|&b| b == 0) {
+        // `contains` on bytes is memchr; find the position only on error.
+        if bytes.contains(&0) {
+            let position = bytes.iter().position(|&b| b == 0).unwrap_or_default();
             return Err(EncodeError::NulInString { position });
         }
         let max = i32::MAX as usize - 1;
@@ -106,7 +108,9 @@ impl<'a> Encoder<'a> {
                 max,
             });
         }
-        self.put_i32(bytes.len() as i32 + 1);
+        self.buf.reserve(bytes.len() + 5);
+        self.buf
+            .extend_from_slice(&(bytes.len() as i32 + 1).to_be_bytes());
         self.buf.extend_from_slice(bytes);
         self.buf.push(0);
         Ok(())
@@ -279,6 +283,11 @@ impl<'a> Decoder<'a> {
         let start = self.pos;
         let b = self.take(len)?;
         match b.split_last() {
+            // Fast path for the common case, one pass: bytes 1..=127.
+            Some((0, text)) if text.iter().all(|&c| c.wrapping_sub(1) < 0x7f) => {
+                // SAFETY: every byte is ASCII, and ASCII is valid UTF-8.
+                Ok(unsafe { String::from_utf8_unchecked(text.to_vec()) })
+            }
             Some((0, text)) if text.contains(&0) => Err(DecodeError::NulInString { offset: start }),
             Some((0, text)) => match std::str::from_utf8(text) {
                 Ok(s) => Ok(s.to_owned()),
@@ -360,6 +369,14 @@ mod tests {
         assert!(matches!(
             Decoder::new(&[0, 0, 0, 3, b'a', 0, 0]).get_string(),
             Err(DecodeError::NulInString { .. })
+        ));
+        // non-ASCII UTF-8 is fine, invalid UTF-8 is not
+        let mut v = Vec::new();
+        Encoder::new(&mut v).put_string("\u{b0}C").unwrap();
+        assert_eq!(Decoder::new(&v).get_string().unwrap(), "\u{b0}C");
+        assert!(matches!(
+            Decoder::new(&[0, 0, 0, 2, 0xff, 0]).get_string(),
+            Err(DecodeError::StringNotUtf8 { .. })
         ));
         // missing NUL
         assert!(matches!(
