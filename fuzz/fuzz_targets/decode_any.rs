@@ -11,7 +11,10 @@ use std::sync::OnceLock;
 
 fn db() -> &'static lcmgen::TypeDb {
     static DB: OnceLock<lcmgen::TypeDb> = OnceLock::new();
-    DB.get_or_init(|| lcmgen::TypeDb::from_dir(std::path::Path::new(lcmtypes::LCM_DIR)).expect("project .lcm files"))
+    DB.get_or_init(|| {
+        lcmgen::TypeDb::from_dir(std::path::Path::new(lcmtypes::LCM_DIR))
+            .expect("project .lcm files")
+    })
 }
 
 fn has_null(v: &serde_json::Value) -> bool {
@@ -24,16 +27,25 @@ fn has_null(v: &serde_json::Value) -> bool {
 }
 
 fuzz_target!(|data: &[u8]| {
-    let Some((&pick, body)) = data.split_first() else { return };
+    let Some((&pick, body)) = data.split_first() else {
+        return;
+    };
     let types = lcmtypes::ALL_TYPES;
     let ti = types[pick as usize % types.len()];
     let mut msg = ti.fingerprint.to_be_bytes().to_vec();
     msg.extend_from_slice(body);
     let generated = (ti.decode_reencode)(&msg);
     let runtime = db().decode_as(ti.name, &msg);
-    assert_eq!(generated.is_ok(), runtime.is_ok(), "{}: generated and TypeDb disagree", ti.name);
+    assert_eq!(
+        generated.is_ok(),
+        runtime.is_ok(),
+        "{}: generated and TypeDb disagree",
+        ti.name
+    );
     if let (Ok(bytes), Ok(value)) = (generated, runtime) {
-        let from_json = db().encode(ti.name, &value).expect("a decoded value re-encodes");
+        let from_json = db()
+            .encode(ti.name, &value)
+            .expect("a decoded value re-encodes");
         if has_null(&value) {
             // NaN becomes JSON null and comes back as the canonical NaN, so
             // only require that the result is valid.

@@ -6,9 +6,10 @@
 //!
 //! cargo bench -p lcmtypes --features c-bench --bench codec
 
-use criterion::{black_box, Criterion};
+use criterion::Criterion;
 use lcmtypes::bot_core::robot_state_t;
 use lcmtypes::Message;
+use std::hint::black_box;
 use std::time::Instant;
 
 extern "C" {
