@@ -320,3 +320,48 @@ fn parameters_survive_the_message_and_zero_means_default() {
     assert_eq!(d, PlannerParameters::default());
     let _ = FootPose::new(0.0, 0.0, 0.0, 0.0);
 }
+
+#[test]
+fn mutated_requests_never_panic_and_always_get_an_answer() {
+    let mut node = PlannerNode::new();
+    let base = request("random-lines", [2.9, 0.0, 0.0]).encode().unwrap();
+    let mut rng = scenario::embedded::SplitMix64::new(99);
+    let mut decoded = 0;
+    for _ in 0..400 {
+        let mut bytes = base.clone();
+        let flips = 1 + (rng.next_u64() % 4) as usize;
+        for _ in 0..flips {
+            let i = (rng.next_u64() as usize) % bytes.len();
+            bytes[i] ^= 1 << (rng.next_u64() % 8);
+        }
+        if rng.uniform(0.0, 1.0) < 0.2 {
+            let cut = (rng.next_u64() as usize) % bytes.len();
+            bytes.truncate(cut);
+        }
+        // Keep each run short: a mutation that still decodes gets a small budget.
+        if let Ok(mut m) = footstep_plan_request_t::decode(&bytes) {
+            decoded += 1;
+            m.parameters.time_budget = 0.02;
+            if let Ok(b) = m.encode() {
+                bytes = b;
+            }
+        }
+        let p = node.on_request(&bytes, 0);
+        assert!((0..=8).contains(&p.status), "status {}", p.status);
+        if p.status != footstep_plan_t::STATUS_OK {
+            assert!(!p.reason.is_empty(), "a failure without a reason");
+            assert!(
+                !p.reason.contains("internal planner error"),
+                "the core panicked: {}",
+                p.reason
+            );
+        }
+        // The answer is always publishable.
+        footstep_plan_t::decode(&p.encode().unwrap()).unwrap();
+    }
+    assert!(
+        decoded > 50,
+        "only {decoded} mutations decoded; the test exercises too little planning"
+    );
+    assert_eq!(node.counters.requests, 400);
+}

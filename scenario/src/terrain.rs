@@ -299,8 +299,10 @@ fn clip_3d_by_vertical_plane(
     len
 }
 
-/// Size of a broad-phase grid cell [m].
+/// Size of a broad-phase grid cell [m], grown for terrains wider than
+/// `MAX_CELLS_PER_AXIS` cells so the grid stays small.
 const CELL: f64 = 0.25;
+const MAX_CELLS_PER_AXIS: f64 = 256.0;
 /// Boxes whose footprint covers more cells than this are checked always.
 const MAX_CELLS_PER_BOX: usize = 64;
 
@@ -313,6 +315,7 @@ pub struct TerrainGeometry {
     large: Vec<usize>,
     origin: [f64; 2],
     dims: [usize; 2],
+    cell: f64,
     cells: Vec<Vec<usize>>,
 }
 
@@ -331,8 +334,8 @@ impl TerrainGeometry {
         let mut lo = [f64::INFINITY; 2];
         let mut hi = [f64::NEG_INFINITY; 2];
         for (i, b) in boxes.iter().enumerate() {
-            let cx = ((b.aabb_max.x - b.aabb_min.x) / CELL).ceil() as usize + 1;
-            let cy = ((b.aabb_max.y - b.aabb_min.y) / CELL).ceil() as usize + 1;
+            let cx = (((b.aabb_max.x - b.aabb_min.x) / CELL).ceil() as usize).saturating_add(1);
+            let cy = (((b.aabb_max.y - b.aabb_min.y) / CELL).ceil() as usize).saturating_add(1);
             if cx.saturating_mul(cy) > MAX_CELLS_PER_BOX {
                 large.push(i);
             } else {
@@ -345,15 +348,21 @@ impl TerrainGeometry {
             lo = [0.0, 0.0];
             hi = [0.0, 0.0];
         }
+        let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]);
+        let cell = if extent.is_finite() {
+            CELL.max(extent / MAX_CELLS_PER_AXIS)
+        } else {
+            f64::MAX
+        };
         let dims = [
-            ((hi[0] - lo[0]) / CELL).floor() as usize + 1,
-            ((hi[1] - lo[1]) / CELL).floor() as usize + 1,
+            (((hi[0] - lo[0]) / cell).floor() as usize).clamp(0, MAX_CELLS_PER_AXIS as usize) + 1,
+            (((hi[1] - lo[1]) / cell).floor() as usize).clamp(0, MAX_CELLS_PER_AXIS as usize) + 1,
         ];
         let mut cells = vec![Vec::new(); dims[0] * dims[1]];
         for &i in &small {
             let b = &boxes[i];
-            let (x0, y0) = cell_of(lo, dims, b.aabb_min.x, b.aabb_min.y);
-            let (x1, y1) = cell_of(lo, dims, b.aabb_max.x, b.aabb_max.y);
+            let (x0, y0) = cell_of(lo, dims, cell, b.aabb_min.x, b.aabb_min.y);
+            let (x1, y1) = cell_of(lo, dims, cell, b.aabb_max.x, b.aabb_max.y);
             for cx in x0..=x1 {
                 for cy in y0..=y1 {
                     cells[cx * dims[1] + cy].push(i);
@@ -365,6 +374,7 @@ impl TerrainGeometry {
             large,
             origin: lo,
             dims,
+            cell,
             cells,
         }
     }
@@ -380,14 +390,14 @@ impl TerrainGeometry {
         out.extend_from_slice(&self.large);
         let lo = self.origin;
         let hi = [
-            lo[0] + self.dims[0] as f64 * CELL,
-            lo[1] + self.dims[1] as f64 * CELL,
+            lo[0] + self.dims[0] as f64 * self.cell,
+            lo[1] + self.dims[1] as f64 * self.cell,
         ];
         if max[0] < lo[0] || max[1] < lo[1] || min[0] > hi[0] || min[1] > hi[1] {
             return;
         }
-        let (x0, y0) = cell_of(lo, self.dims, min[0], min[1]);
-        let (x1, y1) = cell_of(lo, self.dims, max[0], max[1]);
+        let (x0, y0) = cell_of(lo, self.dims, self.cell, min[0], min[1]);
+        let (x1, y1) = cell_of(lo, self.dims, self.cell, max[0], max[1]);
         let first_small = out.len();
         for cx in x0..=x1 {
             for cy in y0..=y1 {
@@ -451,11 +461,11 @@ impl TerrainGeometry {
     }
 }
 
-fn cell_of(lo: [f64; 2], dims: [usize; 2], x: f64, y: f64) -> (usize, usize) {
-    let cx = ((x - lo[0]) / CELL)
+fn cell_of(lo: [f64; 2], dims: [usize; 2], cell: f64, x: f64, y: f64) -> (usize, usize) {
+    let cx = ((x - lo[0]) / cell)
         .floor()
         .clamp(0.0, (dims[0] - 1) as f64) as usize;
-    let cy = ((y - lo[1]) / CELL)
+    let cy = ((y - lo[1]) / cell)
         .floor()
         .clamp(0.0, (dims[1] - 1) as f64) as usize;
     (cx, cy)

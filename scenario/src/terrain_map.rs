@@ -21,6 +21,9 @@ pub enum TerrainMapError {
     BadSurface { index: usize, id: i32, what: String },
 }
 
+/// Objects beyond this distance or of this size are rejected [m].
+pub const MAX_EXTENT: f64 = 1.0e5;
+
 /// Thickness given to a planar surface turned into a box [m].
 pub const SURFACE_THICKNESS: f64 = 0.05;
 
@@ -151,8 +154,22 @@ pub fn from_terrain_map(map: &terrain_map_t) -> Result<Vec<TerrainObject>, Terra
         let kind =
             ObjectKind::from_code(o.kind).ok_or_else(|| bad(format!("unknown kind {}", o.kind)))?;
         let pose = from_position(&o.pose).map_err(bad)?;
-        if !o.size.iter().all(|s| s.is_finite() && *s > 0.0) {
-            return Err(bad(format!("size {:?} must be positive", o.size)));
+        if !o
+            .size
+            .iter()
+            .all(|s| s.is_finite() && *s > 0.0 && *s <= MAX_EXTENT)
+        {
+            return Err(bad(format!(
+                "size {:?} must be positive and at most {MAX_EXTENT} m",
+                o.size
+            )));
+        }
+        let t = pose.translation.vector;
+        if t.iter().any(|c| c.abs() > MAX_EXTENT) {
+            return Err(bad(format!(
+                "centre {:?} is more than {MAX_EXTENT} m from the origin",
+                [t.x, t.y, t.z]
+            )));
         }
         out.push(TerrainObject::from_pose(
             &format!("object-{}", o.id),
@@ -179,8 +196,20 @@ pub fn from_terrain_map(map: &terrain_map_t) -> Result<Vec<TerrainObject>, Terra
             )));
         }
         let v = &s.vertices;
-        if !v.iter().flatten().all(|x| x.is_finite()) {
-            return Err(bad("non-finite vertex".into()));
+        if !v
+            .iter()
+            .flatten()
+            .all(|x| x.is_finite() && x.abs() <= MAX_EXTENT)
+        {
+            return Err(bad(format!(
+                "vertices must be finite and within {MAX_EXTENT} m"
+            )));
+        }
+        let t = frame.translation.vector;
+        if t.iter().any(|c| c.abs() > MAX_EXTENT) {
+            return Err(bad(format!(
+                "frame is more than {MAX_EXTENT} m from the origin"
+            )));
         }
         if v.len() != 4 {
             return Err(bad(format!(
