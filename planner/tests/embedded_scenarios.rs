@@ -16,6 +16,16 @@ const SOLE_Y: (f64, f64) = (-0.0669435, 0.0669435);
 const TOE_X: (f64, f64) = (0.0725, 0.1725);
 const TOE_Y: (f64, f64) = (-0.04, 0.04);
 
+/// Default parameters with a generous time budget: these tests check what
+/// is planned, not how fast (that is the benchmark's job), and the machine
+/// may be busy.
+fn test_params() -> PlannerParameters {
+    PlannerParameters {
+        time_budget: 20.0,
+        ..Default::default()
+    }
+}
+
 fn to_world(pose: &SolePose2, p: Point2) -> Point2 {
     let (s, c) = pose.yaw.sin_cos();
     [pose.x + c * p[0] - s * p[1], pose.y + s * p[0] + c * p[1]]
@@ -199,7 +209,7 @@ fn check_step_against_truth(
 
 #[test]
 fn plans_on_every_embedded_scenario_reach_the_goal_on_true_footholds() {
-    let params = PlannerParameters::default();
+    let params = test_params();
     for name in scenario::names() {
         let s = scenario::embedded(name).unwrap();
         let t = s.geometry();
@@ -241,7 +251,7 @@ fn kinds_of(name: &str) -> (Vec<FootholdKind>, Vec<PlannedStep>) {
     let p = plan(
         &request_for_scenario(&s, 1).unwrap(),
         &s.geometry(),
-        &PlannerParameters::default(),
+        &test_params(),
     );
     assert_eq!(p.status, PlanStatus::Ok, "{name}: {}", p.reason);
     (p.steps.iter().map(|s| s.foothold.kind).collect(), p.steps)
@@ -328,11 +338,7 @@ fn map_error_shifts_the_expected_line_by_two_centimetres() {
     let s = scenario::embedded("lines-map-error").unwrap();
     let map = TerrainGeometry::new(&s.published_terrain());
     let truth = s.geometry();
-    let p = plan(
-        &request_for_scenario(&s, 1).unwrap(),
-        &map,
-        &PlannerParameters::default(),
-    );
+    let p = plan(&request_for_scenario(&s, 1).unwrap(), &map, &test_params());
     assert_eq!(p.status, PlanStatus::Ok, "{}", p.reason);
     let left_lines: Vec<&PlannedStep> = p
         .steps
@@ -357,7 +363,7 @@ fn map_error_shifts_the_expected_line_by_two_centimetres() {
 fn turning_sideways_and_backward_goals_are_reached_on_flat() {
     let s = scenario::embedded("flat").unwrap();
     let t = s.geometry();
-    let params = PlannerParameters::default();
+    let params = test_params();
     for goal in [
         [1.0, 1.0, std::f64::consts::FRAC_PI_2],
         [0.0, -0.8, 0.0],
@@ -372,6 +378,11 @@ fn turning_sideways_and_backward_goals_are_reached_on_flat() {
         };
         let p = plan(&req, &t, &params);
         assert_eq!(p.status, PlanStatus::Ok, "{goal:?}: {}", p.reason);
+        println!(
+            "goal {goal:?}: {} steps in {:.1} ms",
+            p.steps.len(),
+            p.planning_time * 1e3
+        );
         let feet = planner::footstep_search::goal_feet(goal[0], goal[1], goal[2], &params);
         for side in [Side::Left, Side::Right] {
             let last = p.steps.iter().rev().find(|st| st.side == side).unwrap();
@@ -394,7 +405,7 @@ fn turning_sideways_and_backward_goals_are_reached_on_flat() {
 fn swing_height_clears_the_terrain_between_footholds() {
     let s = scenario::embedded("lines").unwrap();
     let t = s.geometry();
-    let params = PlannerParameters::default();
+    let params = test_params();
     let p = plan(&request_for_scenario(&s, 1).unwrap(), &t, &params);
     let mut current = p.start_feet;
     for st in &p.steps {
