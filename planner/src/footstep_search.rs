@@ -167,6 +167,7 @@ impl FootstepSearch<'_> {
         };
         let stride = 2.0 * p.max_step_length;
         let per_metre = p.cost_per_metre + p.cost_per_step / stride;
+        let lateral = (p.max_step_width - p.min_step_width).max(p.position_resolution);
         // Two lower bounds: the feet's distances (each step moves one foot
         // at most a stride) and their headings (each step turns one foot at
         // most twice max_step_yaw against the goal's heading); the larger counts.
@@ -175,7 +176,21 @@ impl FootstepSearch<'_> {
             let d = pose.distance_xy(g1) + other.distance_xy(g2);
             let turn = crate::types::wrap_angle(pose.yaw - g1.yaw).abs()
                 + crate::types::wrap_angle(other.yaw - g2.yaw).abs();
-            let by_distance = per_metre * d;
+            // Steps each foot needs: a step moves a foot at most a stride
+            // along its heading and (max - min width) across it, reckoned
+            // in the foot's frame or the goal's, whichever is kinder.
+            let steps_for = |f: &FootPose, g: &FootPose| {
+                let along_across = |yaw: f64| {
+                    let (s, c) = yaw.sin_cos();
+                    let (dx, dy) = (g.x - f.x, g.y - f.y);
+                    let a = (c * dx + s * dy).abs() / stride;
+                    let b = (-s * dx + c * dy).abs() / lateral;
+                    a.max(b)
+                };
+                along_across(f.yaw).min(along_across(g.yaw))
+            };
+            let steps = steps_for(pose, g1) + steps_for(other, g2);
+            let by_distance = (p.cost_per_metre * d + p.cost_per_step * steps).max(per_metre * d);
             let by_turning = (p.cost_per_step + p.cost_per_radian * p.max_step_yaw) * turn
                 / (2.0 * p.max_step_yaw);
             p.heuristic_weight * by_distance.max(by_turning)
