@@ -5,7 +5,10 @@
 
 pub mod bus;
 pub mod cli;
+pub mod geometry;
 pub mod log;
+pub mod operator;
+pub mod plot;
 pub mod run;
 pub mod session;
 pub mod spy;

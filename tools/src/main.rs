@@ -11,6 +11,10 @@ fn main() -> Result<()> {
         Command::Spy(args) => foothold::spy::run(url, args),
         Command::Log(cmd) => foothold::log::run(url, cmd),
         Command::StandIn(args) => foothold::stand_in::run(url, args),
-        other => anyhow::bail!("{other:?}: not available yet in this build"),
+        Command::Plan(args) => foothold::operator::plan(url, args),
+        Command::Commit(args) => foothold::operator::commit(url, args),
+        Command::Stop(args) => foothold::operator::stop(url, args),
+        Command::Push(args) => foothold::operator::push(url, args),
+        Command::Plot(args) => foothold::plot::run(args),
     }
 }
