@@ -101,6 +101,14 @@ fn terrain_polygons(t: &terrain_map_t) -> Vec<(Vec<(f64, f64)>, f64)> {
     v
 }
 
+/// Plan pictures are this size [pixels].
+pub const PLAN_PNG_SIZE: (u32, u32) = (1200, 900);
+
+type PlanCoords = plotters::coord::cartesian::Cartesian2d<
+    plotters::coord::types::RangedCoordf64,
+    plotters::coord::types::RangedCoordf64,
+>;
+
 /// Draw a plan: terrain, start feet, each step's sole outline, and its
 /// expected foothold filled (the partial footholds the planner expects).
 pub fn plan_png(
@@ -108,8 +116,21 @@ pub fn plan_png(
     terrain: Option<&terrain_map_t>,
     path: &Path,
 ) -> Result<()> {
+    let root = BitMapBackend::new(path, PLAN_PNG_SIZE).into_drawing_area();
+    draw_plan(&root, plan, terrain)?;
+    root.present()
+        .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
+    Ok(())
+}
+
+/// Draw a plan on `root`; returns the world-to-pixel mapping.
+pub fn draw_plan<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    plan: &footstep_plan_t,
+    terrain: Option<&terrain_map_t>,
+) -> Result<PlanCoords> {
     ensure_font()?;
-    let (w, h) = (1200u32, 900u32);
+    let (w, h) = root.dim_in_pixel();
     let mut pts: Vec<(f64, f64)> = Vec::new();
     for s in &plan.steps {
         pts.extend(sole_polygon_world(&s.sole_pose, &SOLE_OUTLINE));
@@ -119,53 +140,50 @@ pub fn plan_png(
     }
     let ((x0, x1), (y0, y1)) =
         equal_ranges(pts.iter().copied(), (w - 100) as f64, (h - 100) as f64, 0.3);
-    let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
-    root.fill(&WHITE)
-        .map_err(|e| anyhow!("drawing {}: {e}", path.display()))?;
+    root.fill(&WHITE).map_err(draw_err)?;
     let title = format!(
         "plan {}: {} steps, {}",
         plan.plan_id,
         plan.steps.len(),
         crate::operator::status_name(plan.status)
     );
-    let mut chart = ChartBuilder::on(&root)
+    let mut chart = ChartBuilder::on(root)
         .caption(title, (FONT, 24))
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(55)
         .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(draw_err)?;
     chart
         .configure_mesh()
         .x_desc("x world [m]")
         .y_desc("y world [m]")
         .label_style((FONT, 14))
         .draw()
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(draw_err)?;
     if let Some(t) = terrain {
         for (poly, z) in terrain_polygons(t) {
             let shade = (215.0 - (z.clamp(-0.5, 0.5) + 0.5) * 100.0) as u8;
             let c = RGBColor(shade, shade, shade);
             chart
                 .draw_series(std::iter::once(Polygon::new(poly.clone(), c.filled())))
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(draw_err)?;
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     closed(&poly),
                     BLACK.mix(0.4),
                 )))
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(draw_err)?;
         }
     }
-    for (i, f) in plan.start_feet.iter().enumerate() {
+    for f in &plan.start_feet {
         let poly = sole_polygon_world(f, &SOLE_OUTLINE);
         chart
             .draw_series(std::iter::once(PathElement::new(
                 closed(&poly),
                 BLACK.stroke_width(2),
             )))
-            .map_err(|e| anyhow!("{e}"))?;
-        let _ = i;
+            .map_err(draw_err)?;
     }
     for s in &plan.steps {
         let c = side_color(s.side);
@@ -175,25 +193,25 @@ pub fn plan_png(
             chart
                 .draw_series(std::iter::once(Polygon::new(
                     fh.clone(),
-                    RGBColor(40, 170, 60).mix(0.6).filled(),
+                    FOOTHOLD_COLOR.filled(),
                 )))
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(draw_err)?;
         } else if fh.len() == 2 {
             // A line foothold: draw it thick.
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     fh.clone(),
-                    RGBColor(40, 170, 60).stroke_width(4),
+                    FOOTHOLD_COLOR.stroke_width(4),
                 )))
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(draw_err)?;
         } else if fh.len() == 1 {
             chart
                 .draw_series(std::iter::once(Circle::new(
                     fh[0],
                     5,
-                    RGBColor(40, 170, 60).filled(),
+                    FOOTHOLD_COLOR.filled(),
                 )))
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(draw_err)?;
         }
         let style = if s.feasible {
             c.stroke_width(2)
@@ -202,20 +220,21 @@ pub fn plan_png(
         };
         chart
             .draw_series(std::iter::once(PathElement::new(closed(&outline), style)))
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(draw_err)?;
         let t = &s.sole_pose.translation;
         chart
             .draw_series(std::iter::once(Text::new(
                 format!("{}", s.id),
-                (t.x, t.y),
+                (t.x - 0.05, t.y),
                 (FONT, 14).into_font().color(&c),
             )))
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(draw_err)?;
     }
-    root.present()
-        .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
-    Ok(())
+    Ok(chart.as_coord_spec().clone())
 }
+
+/// Expected footholds in the plan picture.
+pub const FOOTHOLD_COLOR: RGBColor = RGBColor(40, 170, 60);
 
 /// What `plot` reads from a log.
 #[derive(Default)]
@@ -585,4 +604,99 @@ pub fn run(args: PlotArgs) -> Result<()> {
         println!("{}", p.display());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lcmtypes::bot_core::position_3d_t;
+    use lcmtypes::foothold::{foothold_t, terrain_object_t};
+    use plotters::coord::CoordTranslate;
+
+    fn pose(x: f64, y: f64) -> position_3d_t {
+        let mut p = position_3d_t::default();
+        p.translation.x = x;
+        p.translation.y = y;
+        p.rotation.w = 1.0;
+        p
+    }
+
+    /// The plan picture puts the expected foothold where the step is: the
+    /// pixel at a step's foothold centre is green, one outside the soles is not.
+    #[test]
+    fn plan_picture_marks_expected_footholds() {
+        let steps: Vec<footstep_t> = (0..4)
+            .map(|i| footstep_t {
+                id: i,
+                side: (i % 2) as i8,
+                sole_pose: pose(0.3 * (i + 1) as f64, if i % 2 == 0 { 0.11 } else { -0.11 }),
+                expected_foothold: foothold_t {
+                    kind: foothold_t::KIND_PARTIAL,
+                    confidence: 0.5,
+                    num_vertices: 4,
+                    vertices: vec![[0.0, -0.05], [0.1, -0.05], [0.1, 0.05], [0.0, 0.05]],
+                },
+                feasible: true,
+                ..Default::default()
+            })
+            .collect();
+        let plan = footstep_plan_t {
+            num_steps: 4,
+            steps,
+            start_feet: [pose(0.0, 0.11), pose(0.0, -0.11)],
+            ..Default::default()
+        };
+        let terrain = terrain_map_t {
+            num_objects: 1,
+            objects: vec![terrain_object_t {
+                kind: terrain_object_t::KIND_BLOCK,
+                pose: pose(0.6, 0.3),
+                size: [0.4, 0.2, 0.15],
+                ..Default::default()
+            }],
+            ..Default::default()
+        };
+        let (w, h) = PLAN_PNG_SIZE;
+        let mut buf = vec![0u8; (w * h * 3) as usize];
+        let coords = {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            let c = draw_plan(&root, &plan, Some(&terrain)).unwrap();
+            root.present().unwrap();
+            c
+        };
+        let px = |x: f64, y: f64| {
+            let (u, v) = coords.translate(&(x, y));
+            let i = ((v as u32 * w + u as u32) * 3) as usize;
+            (buf[i], buf[i + 1], buf[i + 2])
+        };
+        let g = (FOOTHOLD_COLOR.0, FOOTHOLD_COLOR.1, FOOTHOLD_COLOR.2);
+        for st in &plan.steps {
+            let t = &st.sole_pose.translation;
+            assert_eq!(
+                px(t.x + 0.05, t.y),
+                g,
+                "foothold of step {} drawn at its place",
+                st.id
+            );
+            // The heel is on the sole but outside the expected foothold.
+            assert_ne!(px(t.x - 0.06, t.y), g);
+        }
+        // The block (top z 0.075) is grey, the ground around it white.
+        let (r, gg, b) = px(0.6, 0.38);
+        assert!(r == gg && gg == b && r < 200, "block shade {r},{gg},{b}");
+        assert_eq!(
+            px(0.013, 0.437),
+            (255, 255, 255),
+            "off the grid lines, nothing drawn"
+        );
+        // FOOTHOLD_KEEP_FIGURES=DIR keeps the picture for a look.
+        let keep = std::env::var_os("FOOTHOLD_KEEP_FIGURES").map(std::path::PathBuf::from);
+        let dir = keep.clone().unwrap_or_else(std::env::temp_dir);
+        let path = dir.join(format!("foothold-plan-{}.png", std::process::id()));
+        plan_png(&plan, Some(&terrain), &path).unwrap();
+        assert!(std::fs::metadata(&path).unwrap().len() > 5_000);
+        if keep.is_none() {
+            let _ = std::fs::remove_file(&path);
+        }
+    }
 }
