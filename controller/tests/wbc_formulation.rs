@@ -88,8 +88,8 @@ fn the_cop_objective_moves_each_cop_to_its_desired_point() {
             free[f]
         );
     }
-    for f in 0..2 {
-        input.feet[f].cop_desired_sole = Some(desired[f]);
+    for (foot, cop) in input.feet.iter_mut().zip(desired) {
+        foot.cop_desired_sole = Some(cop);
     }
     // F_z comes from the previous tick; a few ticks settle it. With DESIGN's weights the
     // ρ regularisation (1e-5 per N², ~1e3 N per foot) holds the CoP part way; raising the

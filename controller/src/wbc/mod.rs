@@ -1,11 +1,18 @@
 //! The momentum-based whole-body QP (paper §II; DESIGN §4), solved with clarabel.
 //!
-//! Shape: `WbcSettings` (weights, limits, solver options) → `WholeBodyQp::new` (all
-//! workspaces allocated once) → per tick fill a `WbcInput` → one `WholeBodyQp::solve`
-//! returning v̇, ρ, the contact wrenches, status and timing, or a `WbcError`.
+//! Shape: `WbcSettings` (weights, limits, solver options; serde, IHMC defaults) →
+//! `WholeBodyQp::new` (all workspaces allocated once) → per tick fill a `WbcInput`
+//! (centroidal matrix and Ȧv, motion tasks as J/p/weights, posture, feet with their
+//! contact points, desired CoP and previous F_z, ḣ_d, gravity and external wrenches,
+//! q and q̇) → one `WholeBodyQp::solve` returning v̇, ρ, each foot's wrench and CoP,
+//! status and timing, or a `WbcError` (a failed or non-finite solve is never a result).
 //! `formulation` builds the structured `WbcQp`; `solve_dense`, `solve_reused` and
-//! `solve_reduced` are the three solve paths; `inverse_dynamics` turns the result
-//! into joint torques.
+//! `solve_reduced` are the three solve paths (any `WbcQp`, e.g. a recorded tick, can be
+//! solved by them directly); `inverse_dynamics` turns the result into joint torques.
+//!
+//! Measured on the recorded Atlas tick (benches/wbc_qp.rs, 2 shared cores under load,
+//! interleaved with the Python baselines): reduced path median 200 µs, quadprog (cold)
+//! 213 µs, proxsuite (warm) 81 µs, reused 789 µs, dense 1545 µs.
 
 pub mod contact_basis;
 mod csc_pattern;
