@@ -292,3 +292,36 @@ fn an_infeasible_tick_is_reported_as_a_failure() {
     ));
     assert!(ReducedSolve::new(settings).solve(&qp).is_err());
 }
+
+#[test]
+fn a_binding_rho_max_is_enforced_by_the_reduced_path() {
+    // Cap ρ at 120 N (the reference solution reaches 160 N): the reduced path first
+    // solves without the cap, sees it exceeded, and re-solves with it.
+    let r = ReferenceQp::load();
+    let mut qp = r.structured();
+    qp.rho_max.fill(120.0);
+    let settings = QpSolverSettings::default();
+    let dense = DenseSolve::new(settings.clone())
+        .solve(&qp)
+        .expect("dense")
+        .clone();
+    let mut reduced_solver = ReducedSolve::new(settings);
+    let reduced = reduced_solver.solve(&qp).expect("reduced").clone();
+    assert!(reduced.solves >= 2, "the cap needed a re-solve");
+    assert!(reduced.rho.iter().all(|&p| p <= 120.0 + 1e-7));
+    assert!(reduced.rho.amax() > 119.9, "the cap binds");
+    let df = (reduced.objective - dense.objective).abs() / dense.objective.abs();
+    assert!(
+        df <= OBJ_REL_TOL,
+        "objective {} vs dense {}",
+        reduced.objective,
+        dense.objective
+    );
+    assert!((x_of(&reduced) - x_of(&dense)).amax() <= X_TOL);
+    // Back to the reference: the rows stay, the optimum is the reference one.
+    let s = reduced_solver
+        .solve(&r.structured())
+        .expect("reference")
+        .clone();
+    check_against_reference("reduced (rho_max rows kept)", &r, &x_of(&s), s.objective);
+}

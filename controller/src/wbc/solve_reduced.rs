@@ -13,7 +13,8 @@
 //! and the problem is re-solved; a held bound whose multiplier has the wrong sign is
 //! released. The loop ends when v̇ is within all bounds and every held bound pushes the
 //! right way, which are the KKT conditions of the full QP, bounds included. K carries
-//! over to the next tick as a warm start.
+//! over to the next tick as a warm start. An optional ρ ≤ ρ_max is handled the same
+//! lazily: its rows join the problem the first time a solution exceeds it.
 
 use std::time::Instant;
 
@@ -44,17 +45,18 @@ struct ReducedShape {
     nrho: usize,
     n_eq: usize,
     n_lowrank: usize,
+    /// ρ ≤ ρ_max rows are in the problem.
     has_rho_max: bool,
 }
 
 impl ReducedShape {
-    fn of(qp: &WbcQp) -> Self {
+    fn of(qp: &WbcQp, rho_max_rows: bool) -> Self {
         Self {
             nv: qp.nv(),
             nrho: qp.nrho(),
             n_eq: qp.n_eq(),
             n_lowrank: qp.n_lowrank(),
-            has_rho_max: qp.has_rho_max(),
+            has_rho_max: qp.has_rho_max() && rho_max_rows,
         }
     }
     /// Variables [ρ; y; z].
@@ -283,6 +285,9 @@ pub struct ReducedSolve {
     work: Option<Workspace>,
     solver: Option<DefaultSolver<f64>>,
     solution: QpSolution,
+    /// ρ_max is rarely reached, so its rows are left out until a solution exceeds it;
+    /// from then on this solver keeps them.
+    rho_max_rows: bool,
 }
 
 impl ReducedSolve {
@@ -297,19 +302,45 @@ impl ReducedSolve {
             work: None,
             solver: None,
             solution: QpSolution::zeros(0, 0),
+            rho_max_rows: false,
         }
     }
 
     pub fn solve(&mut self, qp: &WbcQp) -> Result<&QpSolution, WbcError> {
         let start = Instant::now();
         qp.validate()?;
-        let shape = ReducedShape::of(qp);
+        let shape = ReducedShape::of(qp, self.rho_max_rows);
         if self.work.as_ref().is_none_or(|w| w.shape != shape) {
             self.work = Some(Workspace::new(shape));
             self.solver = None;
             self.solution = QpSolution::zeros(shape.nv, shape.nrho);
         }
-        let result = self.solve_active_set(qp, start);
+        let out = &mut self.solution;
+        out.iterations = 0;
+        out.solves = 0;
+        out.clarabel_time_s = 0.0;
+        let mut result = self.solve_active_set(qp, start);
+        if matches!(result, Ok(false)) {
+            // A ρ exceeded ρ_max: rebuild with its rows (keeping the v̇ active set).
+            self.rho_max_rows = true;
+            let held = self.work.as_ref().map(|w| w.held.clone());
+            let mut work = Workspace::new(ReducedShape::of(qp, true));
+            if let Some(held) = held {
+                work.held.copy_from_slice(&held);
+            }
+            self.work = Some(work);
+            self.solver = None;
+            result = self.solve_active_set(qp, start);
+        }
+        let result = result.and_then(|complete| {
+            if complete {
+                Ok(())
+            } else {
+                Err(WbcError::InvalidInput(
+                    "rho_max still exceeded with its rows in",
+                ))
+            }
+        });
         if result.is_err() {
             // Start the next tick from a clean active set and a fresh solver.
             if let Some(w) = self.work.as_mut() {
@@ -320,15 +351,13 @@ impl ReducedSolve {
         result.map(|()| &self.solution)
     }
 
-    fn solve_active_set(&mut self, qp: &WbcQp, start: Instant) -> Result<(), WbcError> {
+    /// Ok(false) when a ρ exceeds ρ_max while its rows are left out.
+    fn solve_active_set(&mut self, qp: &WbcQp, start: Instant) -> Result<bool, WbcError> {
         let work = self.work.as_mut().expect("set by solve");
         let shape = work.shape;
         let (nv, nrho, n_eq) = (shape.nv, shape.nrho, shape.n_eq);
         // A held bound whose value changed since last tick stays held at the new value.
         let out = &mut self.solution;
-        out.iterations = 0;
-        out.solves = 0;
-        out.clarabel_time_s = 0.0;
         let tol = self.settings.vdot_bound_tolerance;
         let g_scale = 1e-9 * qp.g_vdot.amax().max(1.0);
         loop {
@@ -389,6 +418,14 @@ impl ReducedSolve {
                 return Err(WbcError::NonFiniteSolution);
             }
 
+            if qp.has_rho_max() && !shape.has_rho_max {
+                let exceeded = (0..nrho)
+                    .any(|j| out.rho[j] > qp.rho_max[j] + 1e-7 * qp.rho_max[j].abs().max(1.0));
+                if exceeded {
+                    return Ok(false);
+                }
+            }
+
             // Add every violated bound.
             let mut added = false;
             for i in 0..nv {
@@ -437,6 +474,6 @@ impl ReducedSolve {
         out.active_vdot_bounds = work.held.iter().filter(|h| **h != Held::Free).count();
         out.objective = qp.objective(&out.vdot, &out.rho);
         out.total_time_s = start.elapsed().as_secs_f64();
-        Ok(())
+        Ok(true)
     }
 }
