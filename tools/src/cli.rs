@@ -105,6 +105,9 @@ pub struct RunArgs {
     /// Run the sim in real time instead of lockstep.
     #[arg(long)]
     pub realtime: bool,
+    /// Do not record the session's LCM log (and so no summary or figures).
+    #[arg(long)]
+    pub no_log: bool,
 }
 
 #[derive(Debug, Args)]

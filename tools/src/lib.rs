@@ -13,5 +13,7 @@ pub mod run;
 pub mod session;
 pub mod spy;
 pub mod stand_in;
+pub mod summary;
 pub mod types;
 pub mod util;
+pub mod walk;

@@ -12,11 +12,13 @@ use lcm::{Delivery, Lcm, Received};
 use lcmtypes::foothold::process_status_t;
 
 use crate::cli::RunArgs;
+use crate::operator::OperatorBus;
 use crate::session::{
     ui, Heartbeat, ProcessSpec, ProgramSearch, RestartPolicy, RunMonitor, Session, SessionFile,
     SessionSettings,
 };
 use crate::util::utc_stamp;
+use crate::walk::{WalkAction, WalkPhase, WalkSettings, WalkTask};
 
 /// What the launcher hears on LCM: every process's heartbeat.
 struct LauncherBus {
@@ -72,26 +74,48 @@ impl LauncherBus {
 /// The robot processes in start order, each restarted on failure.
 pub const DEFAULT_PROCESSES: [&str; 4] = ["sim", "estimator", "controller", "planner"];
 
+/// The embedded scenario `run` uses when none is named.
+pub const DEFAULT_SCENARIO: &str = "flat";
+
+/// What the session logger records: everything but the raw 1 kHz sensor and
+/// command streams (GLib regex, anchored by liblcm).
+pub const LOG_CHANNELS: &str = "(?!ATLAS_STATE$|ATLAS_COMMAND$).*";
+
 /// The default process list: the four robot processes, found next to this
 /// executable or on $PATH.
-pub fn default_specs(search: &ProgramSearch, args: &RunArgs) -> Result<Vec<ProcessSpec>> {
+pub fn default_specs(
+    search: &ProgramSearch,
+    args: &RunArgs,
+    scenario: &str,
+) -> Result<Vec<ProcessSpec>> {
     let mut specs = Vec::new();
     for name in DEFAULT_PROCESSES {
         let program = search.find(name).with_context(|| {
             format!("the {name} binary is needed; build it with `cargo build --release -p {name}` or pass --bin-dir")
         })?;
         let mut spec = ProcessSpec::new(name, program).restart(RestartPolicy::on_failure_default());
-        if let Some(s) = &args.scenario {
-            if name == "sim" || name == "planner" {
-                spec = spec.args(["--scenario", s.as_str()]);
+        if name == "sim" {
+            spec = spec.args(["--scenario", scenario]);
+            if args.realtime {
+                spec = spec.args(["--realtime"]);
             }
-        }
-        if name == "sim" && args.realtime {
-            spec = spec.args(["--realtime"]);
         }
         specs.push(spec);
     }
     Ok(specs)
+}
+
+/// The session logger: this executable's `log record` as one more process.
+pub fn logger_spec(log: &std::path::Path) -> Result<ProcessSpec> {
+    let exe = std::env::current_exe().context("finding this executable for the logger")?;
+    Ok(ProcessSpec::new("logger", exe)
+        .args([
+            "log".to_string(),
+            "record".into(),
+            log.display().to_string(),
+        ])
+        .args(["--channels", LOG_CHANNELS])
+        .restart(RestartPolicy::on_failure_default()))
 }
 
 enum Frontend {
@@ -109,16 +133,40 @@ impl Frontend {
 
 pub fn run(lcm_url: &str, args: RunArgs) -> Result<()> {
     let search = ProgramSearch::from_env(args.bin_dir.as_deref());
-    let specs = match &args.session {
-        Some(path) => SessionFile::load(path)
-            .and_then(|f| f.into_specs(&search))
-            .with_context(|| format!("session file {}", path.display()))?,
-        None => default_specs(&search, &args)?,
+    let scenario_name = args
+        .scenario
+        .clone()
+        .unwrap_or_else(|| DEFAULT_SCENARIO.into());
+    let scenario = match scenario::load(&scenario_name) {
+        Ok(s) => Some(s),
+        // A session file may run something other than the robot.
+        Err(e) if args.session.is_some() => {
+            eprintln!("note: scenario {scenario_name:?} not loaded ({e}); no walking task");
+            None
+        }
+        Err(e) => return Err(e).with_context(|| format!("loading scenario {scenario_name:?}")),
     };
     let run_dir = args
         .run_dir
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs").join(utc_stamp(std::time::SystemTime::now())));
+    let log_path = run_dir.join("session.lcmlog");
+    let mut specs = match &args.session {
+        Some(path) => SessionFile::load(path)
+            .and_then(|f| f.into_specs(&search))
+            .with_context(|| format!("session file {}", path.display()))?,
+        None => default_specs(&search, &args, &scenario_name)?,
+    };
+    let record_log = !args.no_log && args.session.is_none();
+    if record_log {
+        specs.push(logger_spec(&log_path)?);
+    }
+    let mut walk = match (&scenario, args.no_walk) {
+        (Some(sc), false) => sc
+            .goal
+            .map(|g| WalkTask::new(WalkSettings::new([g.x, g.y, g.yaw], sc.time_limit))),
+        _ => None,
+    };
     let kill_timeout = Duration::try_from_secs_f64(args.kill_timeout)
         .context("--kill-timeout must be a non-negative number of seconds")?;
     let duration = args
@@ -169,6 +217,19 @@ pub fn run(lcm_url: &str, args: RunArgs) -> Result<()> {
         }
     };
 
+    let mut operator = match walk {
+        Some(_) => match OperatorBus::open(lcm_url) {
+            Ok(b) => Some(b),
+            Err(e) => {
+                record(&mut monitor, t0, format!("no walking task: {e:#}"), false);
+                walk = None;
+                None
+            }
+        },
+        None => None,
+    };
+    let mut walk_ended: Option<Instant> = None;
+
     let use_tui = !args.no_tui && std::io::stdout().is_terminal();
     let mut front = if use_tui {
         Frontend::Tui(ratatui::try_init().context("starting the terminal UI (try --no-tui)")?)
@@ -204,6 +265,60 @@ pub fn run(lcm_url: &str, args: RunArgs) -> Result<()> {
             match &mut bus {
                 Some(b) => b.pump(Duration::from_millis(50), &mut monitor)?,
                 None => std::thread::sleep(Duration::from_millis(50)),
+            }
+            if let (Some(w), Some(op)) = (walk.as_mut(), operator.as_mut()) {
+                let responses = op.pump(Duration::ZERO)?;
+                let before = w.phase.clone();
+                for a in w.step(
+                    now,
+                    op.last_status.as_ref(),
+                    op.last_truth.as_ref(),
+                    &responses,
+                ) {
+                    match a {
+                        WalkAction::RequestPlan(req) => {
+                            op.lcm
+                                .publish(crate::operator::FOOTSTEP_PLAN_REQUEST, &*req)?;
+                            record(
+                                &mut monitor,
+                                now,
+                                format!("requested a plan (request {})", req.request_id),
+                                use_tui,
+                            );
+                        }
+                        WalkAction::Commit(plan) => {
+                            op.lcm
+                                .publish(crate::operator::COMMITTED_FOOTSTEP_PLAN, &*plan)?;
+                            let _ = crate::operator::save_plan(&plan, &run_dir.join("plan.json"));
+                            let _ = crate::plot::plan_png(
+                                &plan,
+                                op.last_terrain.as_ref(),
+                                &run_dir.join("plan.png"),
+                            );
+                            record(
+                                &mut monitor,
+                                now,
+                                format!(
+                                    "committed plan {} ({} steps)",
+                                    plan.plan_id,
+                                    plan.steps.len()
+                                ),
+                                use_tui,
+                            );
+                        }
+                    }
+                }
+                if w.phase != before {
+                    if let WalkPhase::Done(r) | WalkPhase::Failed(r) = &w.phase {
+                        record(&mut monitor, now, format!("walk ended: {r}"), use_tui);
+                        walk_ended = Some(now);
+                    }
+                }
+                monitor.progress = w.progress(op.last_status.as_ref(), op.last_truth.as_ref());
+            }
+            // Keep logging a moment after the walk ends, then stop.
+            if walk_ended.is_some_and(|t| now.duration_since(t) > Duration::from_secs(2)) {
+                return Ok("walk ended");
             }
             match &mut front {
                 Frontend::Tui(term) => {
@@ -251,8 +366,43 @@ pub fn run(lcm_url: &str, args: RunArgs) -> Result<()> {
             false,
         );
     }
+    if record_log && log_path.exists() {
+        finish_run(&run_dir, &log_path, &scenario_name, scenario.as_ref());
+    }
     say(&format!("run directory: {}", run_dir.display()));
     result.map(|_| ())
+}
+
+/// After the session: the summary (JSON and text) and the figures, from the
+/// session's log. Problems are reported, not fatal: the log is still there.
+fn finish_run(
+    run_dir: &std::path::Path,
+    log: &std::path::Path,
+    name: &str,
+    sc: Option<&scenario::Scenario>,
+) {
+    let goal = sc.and_then(|s| s.goal).map(|g| [g.x, g.y, g.yaw]);
+    match crate::summary::summarize_log(log, name, goal) {
+        Ok(s) => {
+            let text = crate::summary::text(&s);
+            let _ = std::fs::write(run_dir.join("summary.txt"), &text);
+            if let Ok(j) = serde_json::to_string_pretty(&s) {
+                let _ = std::fs::write(run_dir.join("summary.json"), j);
+            }
+            for l in text.lines() {
+                say(l);
+            }
+        }
+        Err(e) => say(&format!("no summary: {e:#}")),
+    }
+    match crate::plot::plot_log(log, run_dir, 10) {
+        Ok(files) => {
+            for f in files {
+                say(&format!("figure: {}", f.display()));
+            }
+        }
+        Err(e) => say(&format!("no figures: {e:#}")),
+    }
 }
 
 /// A line on stdout; a closed stdout (a pipe whose reader went away) must

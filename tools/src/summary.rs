@@ -1,0 +1,420 @@
+//! The run summary, computed from a session's log: steps, falls, foothold
+//! explorations (how long, how many crops) and how far each detected
+//! foothold is from the sim's true contact polygon at the end of exploration.
+
+use std::path::Path;
+
+use anyhow::Result;
+use lcmtypes::foothold::{foot_status_t, sim_truth_t};
+use serde::Serialize;
+
+use crate::geometry::{convex_hull, polygon_area};
+use crate::plot::{read_series, LogSeries};
+
+/// One foothold exploration, from its start to EXPLORE_DONE.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Exploration {
+    pub foot: &'static str,
+    pub step_index: i32,
+    /// Sim time at the start [s since the first CONTROLLER_STATUS].
+    pub start_s: f64,
+    /// The controller's own exploration time at the end [s].
+    pub duration_s: f64,
+    pub crops: i32,
+    pub detected_area_cm2: f64,
+    /// Area of the true contact polygon (0 for a line or a point) [cm^2].
+    pub true_area_cm2: f64,
+    /// Farthest true contact point outside the detected foothold [m]: support
+    /// the controller does not use (0 when the truth is inside).
+    pub true_outside_max_m: f64,
+    /// Farthest detected vertex from the true contact polygon [m]: support
+    /// the controller believes in but does not have.
+    pub detected_excess_max_m: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Default)]
+pub struct RunSummary {
+    pub scenario: String,
+    pub goal: Option<[f64; 3]>,
+    pub sim_time_s: f64,
+    pub controller_samples: usize,
+    pub plan_id: i64,
+    pub steps_planned: i32,
+    pub steps_taken: i32,
+    pub falls: usize,
+    pub fall_times_s: Vec<f64>,
+    /// Mid-feet position at the end (truth) [m].
+    pub final_mid_feet: Option<[f64; 2]>,
+    pub distance_to_goal_m: Option<f64>,
+    pub explorations: Vec<Exploration>,
+    pub qp_failures: i64,
+    pub safe_mode_entries: i64,
+    pub plans_accepted: i64,
+    pub plans_rejected: i64,
+    pub last_plan_rejection: String,
+    pub lunged: bool,
+}
+
+/// Distance from `p` to the segment a-b.
+fn segment_distance(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let l2 = dx * dx + dy * dy;
+    let t = if l2 > 0.0 {
+        (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy)
+}
+
+/// Distance from `p` to a convex polygon (0 inside); a polygon of 1 or 2
+/// vertices is a point or a segment.
+pub fn distance_to_convex(p: (f64, f64), poly: &[(f64, f64)]) -> f64 {
+    match poly.len() {
+        0 => f64::INFINITY,
+        1 => (p.0 - poly[0].0).hypot(p.1 - poly[0].1),
+        2 => segment_distance(p, poly[0], poly[1]),
+        n => {
+            let ccw = polygon_area(poly) > 0.0;
+            let inside = (0..n).all(|i| {
+                let (a, b) = (poly[i], poly[(i + 1) % n]);
+                let c = (b.0 - a.0) * (p.1 - a.1) - (b.1 - a.1) * (p.0 - a.0);
+                if ccw {
+                    c >= -1e-12
+                } else {
+                    c <= 1e-12
+                }
+            });
+            if inside {
+                0.0
+            } else {
+                (0..n)
+                    .map(|i| segment_distance(p, poly[i], poly[(i + 1) % n]))
+                    .fold(f64::INFINITY, f64::min)
+            }
+        }
+    }
+}
+
+fn polygon(v: &[[f64; 2]]) -> Vec<(f64, f64)> {
+    v.iter().map(|p| (p[0], p[1])).collect()
+}
+
+/// Compare a detected foothold with the true contact polygon (both sole frame).
+fn compare(detected: &[[f64; 2]], truth: &[[f64; 2]]) -> (f64, f64, f64, f64) {
+    let d = convex_hull(polygon(detected));
+    let t = convex_hull(polygon(truth));
+    let area = |p: &[(f64, f64)]| {
+        if p.len() >= 3 {
+            polygon_area(p).abs() * 1e4
+        } else {
+            0.0
+        }
+    };
+    let outside = t
+        .iter()
+        .map(|&p| distance_to_convex(p, &d))
+        .fold(0.0, f64::max);
+    let excess = d
+        .iter()
+        .map(|&p| distance_to_convex(p, &t))
+        .fold(0.0, f64::max);
+    (area(&d), area(&t), outside, excess)
+}
+
+fn nearest_truth(truth: &[sim_truth_t], utime: i64) -> Option<&sim_truth_t> {
+    let i = truth.partition_point(|m| m.utime < utime);
+    [i.checked_sub(1), Some(i)]
+        .into_iter()
+        .flatten()
+        .filter_map(|k| truth.get(k))
+        .min_by_key(|m| (m.utime - utime).abs())
+}
+
+/// Summarise already-read series.
+pub fn summarize(s: &LogSeries, scenario: &str, goal: Option<[f64; 3]>) -> RunSummary {
+    let mut out = RunSummary {
+        scenario: scenario.into(),
+        goal,
+        controller_samples: s.status.len(),
+        ..Default::default()
+    };
+    let t0 = s
+        .status
+        .first()
+        .map(|m| m.utime)
+        .or(s.truth.first().map(|m| m.utime))
+        .unwrap_or(0);
+    let secs = |u: i64| (u - t0) as f64 * 1e-6;
+    if let Some(last) = s.status.last() {
+        out.plan_id = last.plan_id;
+        out.steps_planned = last.num_steps;
+        out.steps_taken = s
+            .status
+            .iter()
+            .map(|m| m.step_index)
+            .max()
+            .unwrap_or(0)
+            .min(last.num_steps.max(0));
+        out.qp_failures = last.qp_failures;
+        out.safe_mode_entries = last.safe_mode_entries;
+        out.plans_accepted = last.plans_accepted;
+        out.plans_rejected = last.plans_rejected;
+        out.last_plan_rejection = last.last_plan_rejection.clone();
+        out.lunged = s.status.iter().any(|m| m.lunging);
+    }
+    let end = s
+        .status
+        .last()
+        .map(|m| m.utime)
+        .into_iter()
+        .chain(s.truth.last().map(|m| m.utime))
+        .max()
+        .unwrap_or(t0);
+    out.sim_time_s = secs(end);
+
+    let mut was_fallen = false;
+    for m in &s.truth {
+        if m.fallen && !was_fallen {
+            out.falls += 1;
+            out.fall_times_s.push(secs(m.utime));
+        }
+        was_fallen = m.fallen;
+    }
+    if let Some(m) = s.truth.last() {
+        let mid = [
+            (m.feet[0].sole_pose.translation.x + m.feet[1].sole_pose.translation.x) / 2.0,
+            (m.feet[0].sole_pose.translation.y + m.feet[1].sole_pose.translation.y) / 2.0,
+        ];
+        out.final_mid_feet = Some(mid);
+        out.distance_to_goal_m = goal.map(|g| (mid[0] - g[0]).hypot(mid[1] - g[1]));
+    }
+
+    // Explorations: RUNNING (or WAITING) .. DONE per foot.
+    let mut start: [Option<(i64, i32)>; 2] = [None, None];
+    let mut prev: [i8; 2] = [foot_status_t::EXPLORE_NONE; 2];
+    for m in &s.status {
+        for side in 0..2 {
+            let f = &m.feet[side];
+            let phase = f.exploration_phase;
+            let active =
+                |p: i8| p == foot_status_t::EXPLORE_WAITING || p == foot_status_t::EXPLORE_RUNNING;
+            if active(phase) && !active(prev[side]) {
+                start[side] = Some((m.utime, m.step_index));
+            }
+            if phase == foot_status_t::EXPLORE_DONE && prev[side] != foot_status_t::EXPLORE_DONE {
+                if let Some((t_start, step)) = start[side].take() {
+                    let truth = nearest_truth(&s.truth, m.utime)
+                        .map(|t| t.feet[side].vertices.clone())
+                        .unwrap_or_default();
+                    let (detected_area_cm2, true_area_cm2, outside, excess) =
+                        compare(&f.current_foothold.vertices, &truth);
+                    out.explorations.push(Exploration {
+                        foot: if side == 0 { "left" } else { "right" },
+                        step_index: step,
+                        start_s: secs(t_start),
+                        duration_s: f.exploration_time,
+                        crops: f.num_crops,
+                        detected_area_cm2,
+                        true_area_cm2,
+                        true_outside_max_m: if truth.is_empty() { f64::NAN } else { outside },
+                        detected_excess_max_m: if truth.is_empty() { f64::NAN } else { excess },
+                    });
+                }
+            }
+            prev[side] = phase;
+        }
+    }
+    out
+}
+
+/// Read a session log and summarise it.
+pub fn summarize_log(log: &Path, scenario: &str, goal: Option<[f64; 3]>) -> Result<RunSummary> {
+    let s = read_series(log, 10)?;
+    Ok(summarize(&s, scenario, goal))
+}
+
+/// The summary as text for the terminal.
+pub fn text(s: &RunSummary) -> String {
+    use std::fmt::Write;
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "scenario {}: {:.2} s of sim time, {} controller samples",
+        s.scenario, s.sim_time_s, s.controller_samples
+    );
+    let _ = writeln!(
+        o,
+        "steps {} of {} (plan {}), falls {}{}",
+        s.steps_taken,
+        s.steps_planned,
+        s.plan_id,
+        s.falls,
+        if s.fall_times_s.is_empty() {
+            String::new()
+        } else {
+            format!(" at {:?} s", s.fall_times_s)
+        }
+    );
+    if let (Some(m), Some(d)) = (s.final_mid_feet, s.distance_to_goal_m) {
+        let _ = writeln!(
+            o,
+            "final mid-feet ({:.3}, {:.3}) m, {:.3} m from the goal",
+            m[0], m[1], d
+        );
+    }
+    let _ = writeln!(
+        o,
+        "QP failures {}, safe-mode entries {}, plans accepted {} / rejected {}{}",
+        s.qp_failures,
+        s.safe_mode_entries,
+        s.plans_accepted,
+        s.plans_rejected,
+        if s.lunged { ", lunged" } else { "" }
+    );
+    if !s.explorations.is_empty() {
+        let _ = writeln!(o, "explorations:");
+        let _ = writeln!(
+            o,
+            "  {:<5} {:>4} {:>7} {:>6} {:>5} {:>9} {:>9} {:>10} {:>10}",
+            "foot",
+            "step",
+            "start s",
+            "dur s",
+            "crops",
+            "det cm2",
+            "true cm2",
+            "missed mm",
+            "excess mm"
+        );
+        for e in &s.explorations {
+            let _ = writeln!(
+                o,
+                "  {:<5} {:>4} {:>7.2} {:>6.2} {:>5} {:>9.1} {:>9.1} {:>10.1} {:>10.1}",
+                e.foot,
+                e.step_index,
+                e.start_s,
+                e.duration_s,
+                e.crops,
+                e.detected_area_cm2,
+                e.true_area_cm2,
+                e.true_outside_max_m * 1e3,
+                e.detected_excess_max_m * 1e3
+            );
+        }
+    }
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lcmtypes::foothold::controller_status_t;
+
+    #[test]
+    fn distances_to_polygons_segments_and_points() {
+        let sq = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
+        assert_eq!(distance_to_convex((0.5, 0.5), &sq), 0.0);
+        assert!((distance_to_convex((2.0, 0.5), &sq) - 1.0).abs() < 1e-12);
+        let cw: Vec<_> = sq.iter().rev().copied().collect();
+        assert_eq!(distance_to_convex((0.5, 0.5), &cw), 0.0);
+        assert!((distance_to_convex((0.5, 2.0), &[(0.0, 0.0), (1.0, 0.0)]) - 2.0).abs() < 1e-12);
+        assert!((distance_to_convex((3.0, 4.0), &[(0.0, 0.0)]) - 5.0).abs() < 1e-12);
+    }
+
+    fn status(
+        utime: i64,
+        step: i32,
+        phase: i8,
+        t_explore: f64,
+        foothold: Vec<[f64; 2]>,
+    ) -> controller_status_t {
+        let mut m = controller_status_t {
+            utime,
+            step_index: step,
+            num_steps: 4,
+            ..Default::default()
+        };
+        m.feet[0].exploration_phase = phase;
+        m.feet[0].exploration_time = t_explore;
+        m.feet[0].num_crops = 2;
+        m.feet[0].current_foothold.num_vertices = foothold.len() as i32;
+        m.feet[0].current_foothold.vertices = foothold;
+        m
+    }
+
+    #[test]
+    fn explorations_falls_and_foothold_errors() {
+        let full = vec![
+            [-0.09, -0.067],
+            [0.17, -0.067],
+            [0.17, 0.067],
+            [-0.09, 0.067],
+        ];
+        // The controller cropped to the front half; the truth is a line at x = 0.05.
+        let front = vec![[0.03, -0.067], [0.17, -0.067], [0.17, 0.067], [0.03, 0.067]];
+        let line = vec![[0.05, -0.06], [0.05, 0.06]];
+        let s = LogSeries {
+            status: vec![
+                status(1_000_000, 0, foot_status_t::EXPLORE_NONE, 0.0, full.clone()),
+                status(
+                    1_100_000,
+                    1,
+                    foot_status_t::EXPLORE_RUNNING,
+                    0.0,
+                    full.clone(),
+                ),
+                status(
+                    2_300_000,
+                    1,
+                    foot_status_t::EXPLORE_RUNNING,
+                    1.2,
+                    front.clone(),
+                ),
+                status(
+                    2_400_000,
+                    2,
+                    foot_status_t::EXPLORE_DONE,
+                    1.3,
+                    front.clone(),
+                ),
+                status(3_000_000, 3, foot_status_t::EXPLORE_DONE, 1.3, front),
+            ],
+            truth: (0..31)
+                .map(|k| {
+                    let mut t = sim_truth_t {
+                        utime: 1_000_000 + k * 100_000,
+                        fallen: k >= 25,
+                        ..Default::default()
+                    };
+                    t.feet[0].num_vertices = 2;
+                    t.feet[0].vertices = line.clone();
+                    t.feet[1].sole_pose.translation.x = 1.0;
+                    t
+                })
+                .collect(),
+            terrain: None,
+            undecodable: 0,
+        };
+        let r = summarize(&s, "lines", Some([1.0, 0.0, 0.0]));
+        assert_eq!(r.steps_taken, 3);
+        assert_eq!(r.steps_planned, 4);
+        assert_eq!(r.falls, 1);
+        assert!((r.fall_times_s[0] - 2.5).abs() < 1e-9);
+        assert_eq!(r.explorations.len(), 1, "{:?}", r.explorations);
+        let e = &r.explorations[0];
+        assert_eq!((e.foot, e.step_index, e.crops), ("left", 1, 2));
+        assert!((e.start_s - 0.1).abs() < 1e-9 && (e.duration_s - 1.3).abs() < 1e-12);
+        assert!((e.detected_area_cm2 - 0.14 * 0.134 * 1e4).abs() < 1e-6);
+        assert_eq!(e.true_area_cm2, 0.0);
+        assert_eq!(
+            e.true_outside_max_m, 0.0,
+            "the line lies inside the cropped foothold"
+        );
+        // The far corner (0.17, 0.067) is 0.12 m along x and 0.007 m past the line's end.
+        assert!((e.detected_excess_max_m - 0.12f64.hypot(0.007)).abs() < 1e-9);
+        assert!((r.final_mid_feet.unwrap()[0] - 0.5).abs() < 1e-12);
+        assert!((r.distance_to_goal_m.unwrap() - 0.5).abs() < 1e-12);
+        assert!(text(&r).contains("steps 3 of 4"));
+    }
+}
