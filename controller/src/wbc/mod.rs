@@ -11,8 +11,8 @@
 //! solved by them directly); `inverse_dynamics` turns the result into joint torques.
 //!
 //! Measured on the recorded Atlas tick (benches/wbc_qp.rs, 2 shared cores under load,
-//! interleaved with the Python baselines): reduced path median 200 µs, quadprog (cold)
-//! 213 µs, proxsuite (warm) 81 µs, reused 789 µs, dense 1545 µs.
+//! interleaved with the Python baselines): reduced path median 176 µs, quadprog (cold)
+//! 214 µs, proxsuite (warm) 79 µs, reused 806 µs, dense 1477 µs.
 
 pub mod contact_basis;
 mod csc_pattern;
@@ -32,8 +32,8 @@ pub mod vdot_bounds;
 
 pub use error::WbcError;
 pub use formulation::{
-    FootContact, JointLimits, MomentumWeight, MotionTask, TaskKind, WbcInput, WbcSolution,
-    WholeBodyQp, FOOT_COUNT, MAX_POINTS_PER_FOOT, RHO_PER_FOOT, RHO_PER_POINT,
+    FootContact, FootWrench, JointLimits, MomentumWeight, MotionTask, TaskKind, WbcInput,
+    WbcSolution, WholeBodyQp, FOOT_COUNT, MAX_POINTS_PER_FOOT, RHO_PER_FOOT, RHO_PER_POINT,
 };
 pub use inverse_dynamics::inverse_dynamics;
 pub use qp::WbcQp;
