@@ -15,6 +15,19 @@ pub struct Raw {
     pub data: Vec<u8>,
 }
 
+/// Dispatch what is already waiting, then wait up to `budget` for more.
+/// Returns when the budget is spent or nothing more came.
+pub fn pump_lcm(lcm: &mut Lcm, budget: Duration) -> Result<()> {
+    let deadline = Instant::now() + budget;
+    lcm.handle_pending().context("receiving LCM traffic")?;
+    while let Some(left) = deadline.checked_duration_since(Instant::now()) {
+        if left.is_zero() || !lcm.handle_timeout(left).context("receiving LCM traffic")? {
+            break;
+        }
+    }
+    Ok(())
+}
+
 /// Open LCM at `url` with a clear error.
 pub fn open(url: &str) -> Result<Lcm> {
     Lcm::new(Some(url)).with_context(|| format!("opening LCM at {url}"))
@@ -47,13 +60,16 @@ impl RawTap {
     /// Handle traffic for up to `budget`, passing each message to `f`.
     pub fn pump(&mut self, budget: Duration, mut f: impl FnMut(Raw)) -> Result<()> {
         let deadline = Instant::now() + budget;
-        loop {
-            let now = Instant::now();
-            if now >= deadline {
+        self.lcm.handle_pending().context("receiving LCM traffic")?;
+        while let Ok(m) = self.rx.try_recv() {
+            f(m);
+        }
+        while let Some(left) = deadline.checked_duration_since(Instant::now()) {
+            if left.is_zero() {
                 break;
             }
             self.lcm
-                .handle_timeout(deadline - now)
+                .handle_timeout(left)
                 .context("receiving LCM traffic")?;
             while let Ok(m) = self.rx.try_recv() {
                 f(m);

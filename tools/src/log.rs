@@ -117,7 +117,23 @@ pub fn record(
     let mut w = LogWriter::create(file).with_context(|| format!("creating {}", file.display()))?;
     let t0 = Instant::now();
     let mut failed: Option<LogError> = None;
+    // A 1 Hz heartbeat, so a session's table shows the logger's health and rate.
+    let mut beat = (t0, 0i64);
+    let mut status = lcmtypes::foothold::process_status_t {
+        name: "logger".into(),
+        pid: std::process::id() as i32,
+        ..Default::default()
+    };
     while !stop.load(Ordering::Relaxed) && duration.is_none_or(|d| t0.elapsed() < d) {
+        if beat.0.elapsed() >= Duration::from_secs(1) {
+            let n = w.events_written();
+            status.rate_hz = (n - beat.1) as f64 / beat.0.elapsed().as_secs_f64();
+            status.ticks = n;
+            status.wall_time = crate::util::wall_us();
+            status.utime = status.wall_time;
+            let _ = tap.lcm.publish(crate::stand_in::PROCESS_STATUS, &status);
+            beat = (Instant::now(), n);
+        }
         tap.pump(Duration::from_millis(100), |m| {
             if failed.is_none() {
                 if let Err(e) = w.write_event(m.recv_utime, &m.channel, &m.data) {

@@ -76,12 +76,7 @@ impl OperatorBus {
 
     /// Handle traffic for up to `budget`; returns plan responses that came.
     pub fn pump(&mut self, budget: Duration) -> Result<Vec<footstep_plan_t>> {
-        let deadline = Instant::now() + budget;
-        while let Some(left) = deadline.checked_duration_since(Instant::now()) {
-            if !self.lcm.handle_timeout(left).context("receiving LCM")? {
-                break;
-            }
-        }
+        crate::bus::pump_lcm(&mut self.lcm, budget)?;
         if let Some(r) = self.status.try_iter().last() {
             self.last_status = Some(r.msg);
         }
@@ -92,6 +87,15 @@ impl OperatorBus {
             self.last_terrain = Some(r.msg);
         }
         Ok(self.responses.try_iter().map(|r| r.msg).collect())
+    }
+
+    /// The latest sim time heard (µs), for the utime of what we send.
+    pub fn sim_utime(&self) -> i64 {
+        self.last_status
+            .as_ref()
+            .map(|s| s.utime)
+            .or(self.last_truth.as_ref().map(|t| t.utime))
+            .unwrap_or(0)
     }
 
     /// The sole poses [LEFT, RIGHT] to plan from: the controller's estimate,
@@ -164,6 +168,7 @@ impl OperatorBus {
 /// A request to plan from `start_feet` to `goal` (mid-feet x, y, yaw), or to
 /// check and snap `steps` if given. Parameters left 0 take the planner's defaults.
 pub fn plan_request(
+    sim_utime: i64,
     start_feet: [position_3d_t; 2],
     goal: Option<[f64; 3]>,
     steps: Vec<footstep_t>,
@@ -175,7 +180,8 @@ pub fn plan_request(
         footstep_plan_request_t::MODE_CHECK_STEPS
     };
     footstep_plan_request_t {
-        utime: now,
+        // Message times are sim time (DESIGN §3).
+        utime: sim_utime,
         // Unique enough across operators: wall time in µs.
         request_id: now,
         mode,
@@ -395,7 +401,7 @@ pub fn plan(lcm_url: &str, args: PlanArgs) -> Result<()> {
     let mut bus = OperatorBus::open(lcm_url)?;
     let (feet, source) = bus.wait_start_feet(timeout)?;
     eprintln!("start feet from {source}");
-    let req = plan_request(feet, args.goal, steps);
+    let req = plan_request(bus.sim_utime(), feet, args.goal, steps);
     let plan = bus.request_plan(&req, timeout)?;
     print!("{}", plan_table(&plan));
     let save = args.save.unwrap_or_else(last_plan_path);
@@ -467,7 +473,7 @@ pub fn stop(lcm_url: &str, args: StopArgs) -> Result<()> {
     bus.pump(Duration::from_millis(300))?;
     let plan_id = bus.last_status.as_ref().map(|s| s.plan_id).unwrap_or(0);
     let msg = plan_control_t {
-        utime: wall_us(),
+        utime: bus.sim_utime(),
         plan_id,
         command: plan_control_t::STOP,
         reason: args.reason,
@@ -483,16 +489,18 @@ pub fn push(lcm_url: &str, args: PushArgs) -> Result<()> {
     if !(args.duration.is_finite() && args.duration > 0.0) {
         bail!("--duration must be a positive number of seconds");
     }
+    let mut bus = OperatorBus::open(lcm_url)?;
+    bus.pump(Duration::from_millis(200))?;
     let msg = sim_command_t {
-        utime: wall_us(),
+        utime: bus.sim_utime(),
         command: sim_command_t::PUSH,
         body: args.body,
         force: args.force,
         point: args.point,
         duration: args.duration,
     };
-    let lcm = crate::bus::open(lcm_url)?;
-    lcm.publish(SIM_COMMAND, &msg)
+    bus.lcm
+        .publish(SIM_COMMAND, &msg)
         .context("publishing SIM_COMMAND")?;
     eprintln!(
         "push {:?} N on {} for {} s",

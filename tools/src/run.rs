@@ -14,8 +14,8 @@ use lcmtypes::foothold::process_status_t;
 use crate::cli::RunArgs;
 use crate::operator::OperatorBus;
 use crate::session::{
-    ui, Heartbeat, ProcessSpec, ProgramSearch, RestartPolicy, RunMonitor, Session, SessionFile,
-    SessionSettings,
+    ui, Heartbeat, ProcState, ProcessSpec, ProgramSearch, RestartPolicy, RunMonitor, Session,
+    SessionFile, SessionSettings,
 };
 use crate::util::utc_stamp;
 use crate::walk::{WalkAction, WalkPhase, WalkSettings, WalkTask};
@@ -45,12 +45,7 @@ impl LauncherBus {
 
     /// Wait up to `budget` for traffic and pass heartbeats to the monitor.
     fn pump(&mut self, budget: Duration, monitor: &mut RunMonitor) -> Result<()> {
-        let deadline = Instant::now() + budget;
-        while let Some(left) = deadline.checked_duration_since(Instant::now()) {
-            if !self.lcm.handle_timeout(left).context("receiving LCM")? {
-                break;
-            }
-        }
+        crate::bus::pump_lcm(&mut self.lcm, budget)?;
         let now = Instant::now();
         while let Ok(r) = self.status.try_recv() {
             let m = r.msg;
@@ -157,7 +152,7 @@ pub fn run(lcm_url: &str, args: RunArgs) -> Result<()> {
             .with_context(|| format!("session file {}", path.display()))?,
         None => default_specs(&search, &args, &scenario_name)?,
     };
-    let record_log = !args.no_log && args.session.is_none();
+    let record_log = !args.no_log;
     if record_log {
         specs.push(logger_spec(&log_path)?);
     }
@@ -261,6 +256,17 @@ pub fn run(lcm_url: &str, args: RunArgs) -> Result<()> {
             monitor.set_rows(session.rows());
             if session.all_ended() {
                 return Ok("every process ended");
+            }
+            // The sim ends a run (its time limit, or a crash it does not
+            // come back from): nothing is left to watch.
+            if session.rows().iter().any(|r| {
+                r.name == "sim"
+                    && matches!(
+                        r.state,
+                        ProcState::Exited { .. } | ProcState::SpawnFailed { gave_up: true, .. }
+                    )
+            }) {
+                return Ok("the sim ended");
             }
             match &mut bus {
                 Some(b) => b.pump(Duration::from_millis(50), &mut monitor)?,

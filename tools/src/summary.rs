@@ -148,14 +148,15 @@ pub fn summarize(s: &LogSeries, scenario: &str, goal: Option<[f64; 3]>) -> RunSu
     let secs = |u: i64| (u - t0) as f64 * 1e-6;
     if let Some(last) = s.status.last() {
         out.plan_id = last.plan_id;
-        out.steps_planned = last.num_steps;
-        out.steps_taken = s
-            .status
-            .iter()
+        // The controller may clear num_steps once the plan is done: take
+        // the most seen while this plan was the controller's.
+        let of_plan = || s.status.iter().filter(|m| m.plan_id == last.plan_id);
+        out.steps_planned = of_plan().map(|m| m.num_steps).max().unwrap_or(0).max(0);
+        out.steps_taken = of_plan()
             .map(|m| m.step_index)
             .max()
             .unwrap_or(0)
-            .min(last.num_steps.max(0));
+            .clamp(0, out.steps_planned);
         out.qp_failures = last.qp_failures;
         out.safe_mode_entries = last.safe_mode_entries;
         out.plans_accepted = last.plans_accepted;

@@ -19,6 +19,8 @@ pub enum WalkPhase {
     },
     Planning {
         request_id: i64,
+        /// Sim time of the request [µs].
+        request_utime: i64,
         since: Instant,
         attempt: u32,
     },
@@ -126,6 +128,7 @@ impl WalkTask {
             }
             WalkPhase::Planning {
                 request_id,
+                request_utime,
                 since,
                 attempt,
             } => {
@@ -139,7 +142,13 @@ impl WalkTask {
                                 since: now,
                                 steps: p.steps.len(),
                             };
-                            out.push(WalkAction::Commit(Box::new(p.clone())));
+                            // The plan answers a request made at sim time
+                            // `request_utime`: stamp it so (the planner binary
+                            // stamps wall time, which the controller's age
+                            // check, in sim time, refuses).
+                            let mut c = p.clone();
+                            c.utime = request_utime;
+                            out.push(WalkAction::Commit(Box::new(c)));
                         }
                         Err(e) => {
                             self.phase = WalkPhase::Failed(format!(
@@ -194,9 +203,10 @@ impl WalkTask {
 
     fn request(&mut self, s: &controller_status_t, now: Instant, attempt: u32) -> WalkAction {
         let feet = [s.feet[0].sole_pose.clone(), s.feet[1].sole_pose.clone()];
-        let req = plan_request(feet, Some(self.settings.goal), Vec::new());
+        let req = plan_request(s.utime, feet, Some(self.settings.goal), Vec::new());
         self.phase = WalkPhase::Planning {
             request_id: req.request_id,
+            request_utime: req.utime,
             since: now,
             attempt,
         };

@@ -322,3 +322,34 @@ fn bad_log_files_are_reported_not_panicked_on() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("/no/such/file.lcmlog"));
 }
+
+#[test]
+fn session_logger_pattern_leaves_out_the_raw_streams() {
+    let port = 17824;
+    let f = tmp("pattern.lcmlog");
+    let mut rec = foothold(port);
+    rec.args(["log", "record"])
+        .arg(&f)
+        .args(["--channels", foothold::run::LOG_CHANNELS]);
+    let r = start(rec);
+    let lcm = lcm::Lcm::new(Some(&url(port))).unwrap();
+    for ch in [
+        "ATLAS_STATE",
+        "ATLAS_COMMAND",
+        "SIM_TRUTH",
+        "ATLAS_STATE_RAW",
+        "CONTROLLER_STATUS",
+    ] {
+        lcm.publish_raw(ch, b"x").unwrap();
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    interrupt_and_wait(r);
+    let mut chans: Vec<String> = events(&f)
+        .into_iter()
+        .map(|e| e.channel)
+        .filter(|c| c != "LCM_SELF_TEST")
+        .collect();
+    chans.sort();
+    assert_eq!(chans, ["ATLAS_STATE_RAW", "CONTROLLER_STATUS", "SIM_TRUTH"]);
+    let _ = std::fs::remove_file(&f);
+}
