@@ -148,6 +148,10 @@ pub enum LogCommand {
         /// Stop after this many seconds (default: until Ctrl-C).
         #[arg(long)]
         duration: Option<f64>,
+        /// Publish a 1 Hz PROCESS_STATUS under this name (the session's
+        /// logger does, so the launcher shows its health and rate).
+        #[arg(long)]
+        heartbeat: Option<String>,
     },
     /// Play a log back onto LCM, with its original timing.
     Play {

@@ -23,13 +23,21 @@ pub fn run(lcm_url: &str, cmd: LogCommand) -> Result<()> {
             file,
             channels,
             duration,
+            heartbeat,
         } => {
             let duration = duration
                 .map(Duration::try_from_secs_f64)
                 .transpose()
                 .context("--duration must be a non-negative number of seconds")?;
             let stop = stop_flag()?;
-            let n = record(lcm_url, &file, &channels, duration, &stop)?;
+            let n = record(
+                lcm_url,
+                &file,
+                &channels,
+                duration,
+                heartbeat.as_deref(),
+                &stop,
+            )?;
             eprintln!("recorded {n} events to {}", file.display());
             Ok(())
         }
@@ -111,6 +119,7 @@ pub fn record(
     file: &Path,
     pattern: &str,
     duration: Option<Duration>,
+    heartbeat: Option<&str>,
     stop: &AtomicBool,
 ) -> Result<i64> {
     let mut tap = RawTap::new(bus::open(lcm_url)?, pattern)?;
@@ -120,12 +129,12 @@ pub fn record(
     // A 1 Hz heartbeat, so a session's table shows the logger's health and rate.
     let mut beat = (t0, 0i64);
     let mut status = lcmtypes::foothold::process_status_t {
-        name: "logger".into(),
+        name: heartbeat.unwrap_or_default().into(),
         pid: std::process::id() as i32,
         ..Default::default()
     };
     while !stop.load(Ordering::Relaxed) && duration.is_none_or(|d| t0.elapsed() < d) {
-        if beat.0.elapsed() >= Duration::from_secs(1) {
+        if heartbeat.is_some() && beat.0.elapsed() >= Duration::from_secs(1) {
             let n = w.events_written();
             status.rate_hz = (n - beat.1) as f64 / beat.0.elapsed().as_secs_f64();
             status.ticks = n;

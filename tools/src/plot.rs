@@ -295,24 +295,26 @@ pub fn grp_png(s: &LogSeries, every: usize, path: &Path) -> Result<()> {
     ensure_font()?;
     let every = every.max(1);
     let samples: Vec<&controller_status_t> = s.status.iter().step_by(every).collect();
-    // Distinct footholds per foot, in world.
+    // Footholds per foot, in world: one at each touchdown and one after
+    // each change of the controller's polygon (a crop, a line fit).
     let mut footholds: Vec<(i8, Vec<(f64, f64)>)> = Vec::new();
-    let mut last: [Option<Vec<(f64, f64)>>; 2] = [None, None];
+    let mut last: [Option<Vec<[f64; 2]>>; 2] = [None, None];
     for m in &s.status {
         for (side, f) in m.feet.iter().enumerate() {
             if !f.in_contact || f.current_foothold.vertices.is_empty() {
+                last[side] = None;
                 continue;
             }
-            let poly = sole_polygon_world(&f.sole_pose, &f.current_foothold.vertices);
-            let differs = last[side].as_ref().is_none_or(|p| {
-                p.len() != poly.len()
+            let v = &f.current_foothold.vertices;
+            let changed = last[side].as_ref().is_none_or(|p| {
+                p.len() != v.len()
                     || p.iter()
-                        .zip(&poly)
-                        .any(|(a, b)| (a.0 - b.0).hypot(a.1 - b.1) > 0.002)
+                        .zip(v)
+                        .any(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]) > 0.001)
             });
-            if differs {
-                footholds.push((side as i8, poly.clone()));
-                last[side] = Some(poly);
+            if changed {
+                footholds.push((side as i8, sole_polygon_world(&f.sole_pose, v)));
+                last[side] = Some(v.clone());
             }
         }
     }
@@ -393,6 +395,7 @@ pub fn grp_png(s: &LogSeries, every: usize, path: &Path) -> Result<()> {
     }
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
         .label_font((FONT, 14))
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
@@ -544,7 +547,7 @@ pub fn torques_png(s: &LogSeries, path: &Path) -> Result<()> {
                     (0..names.len()).map(|j| ratio(m, j)).fold(0.0, f64::max),
                 )
             }),
-            BLACK.mix(0.6).stroke_width(2),
+            BLACK.mix(0.3).stroke_width(1),
         ))
         .map_err(draw_err)?
         .label("max over all joints")

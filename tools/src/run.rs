@@ -109,7 +109,7 @@ pub fn logger_spec(log: &std::path::Path) -> Result<ProcessSpec> {
             "record".into(),
             log.display().to_string(),
         ])
-        .args(["--channels", LOG_CHANNELS])
+        .args(["--channels", LOG_CHANNELS, "--heartbeat", "logger"])
         .restart(RestartPolicy::on_failure_default()))
 }
 

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use anyhow::Result;
-use lcmtypes::foothold::{foot_status_t, sim_truth_t};
+use lcmtypes::foothold::{controller_status_t, foot_status_t, sim_truth_t};
 use serde::Serialize;
 
 use crate::geometry::{convex_hull, polygon_area};
@@ -131,6 +131,26 @@ fn nearest_truth(truth: &[sim_truth_t], utime: i64) -> Option<&sim_truth_t> {
         .min_by_key(|m| (m.utime - utime).abs())
 }
 
+/// Steps whose swing finished: step k counts once a sample in swing on k is
+/// followed by one on another step index (the controller sets -1 when the
+/// plan is done). A step the robot falls out of does not count.
+pub fn steps_completed<'a>(status: impl Iterator<Item = &'a controller_status_t>) -> i32 {
+    let mut swinging: Option<i32> = None;
+    let mut done = 0;
+    for m in status {
+        if let Some(k) = swinging {
+            if m.step_index != k {
+                done += 1;
+                swinging = None;
+            }
+        }
+        if m.state == controller_status_t::STATE_SWING && m.step_index >= 0 {
+            swinging = Some(m.step_index);
+        }
+    }
+    done
+}
+
 /// Summarise already-read series.
 pub fn summarize(s: &LogSeries, scenario: &str, goal: Option<[f64; 3]>) -> RunSummary {
     let mut out = RunSummary {
@@ -152,11 +172,7 @@ pub fn summarize(s: &LogSeries, scenario: &str, goal: Option<[f64; 3]>) -> RunSu
         // the most seen while this plan was the controller's.
         let of_plan = || s.status.iter().filter(|m| m.plan_id == last.plan_id);
         out.steps_planned = of_plan().map(|m| m.num_steps).max().unwrap_or(0).max(0);
-        out.steps_taken = of_plan()
-            .map(|m| m.step_index)
-            .max()
-            .unwrap_or(0)
-            .clamp(0, out.steps_planned);
+        out.steps_taken = steps_completed(of_plan()).clamp(0, out.steps_planned);
         out.qp_failures = last.qp_failures;
         out.safe_mode_entries = last.safe_mode_entries;
         out.plans_accepted = last.plans_accepted;
@@ -310,7 +326,6 @@ pub fn text(s: &RunSummary) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lcmtypes::foothold::controller_status_t;
 
     #[test]
     fn distances_to_polygons_segments_and_points() {
@@ -334,6 +349,7 @@ mod tests {
             utime,
             step_index: step,
             num_steps: 4,
+            state: controller_status_t::STATE_SWING,
             ..Default::default()
         };
         m.feet[0].exploration_phase = phase;

@@ -28,6 +28,10 @@ pub enum WalkPhase {
         plan_id: i64,
         since: Instant,
         steps: usize,
+        /// Steps whose swing has finished.
+        completed: usize,
+        /// The step in swing, if one is.
+        swinging: Option<i32>,
     },
     Done(String),
     Failed(String),
@@ -141,6 +145,8 @@ impl WalkTask {
                                 plan_id: p.plan_id,
                                 since: now,
                                 steps: p.steps.len(),
+                                completed: 0,
+                                swinging: None,
                             };
                             // The plan answers a request made at sim time
                             // `request_utime`: stamp it so (the planner binary
@@ -175,6 +181,8 @@ impl WalkTask {
                 plan_id,
                 since,
                 steps,
+                mut completed,
+                mut swinging,
             } => {
                 let Some(s) = status else { return out };
                 if s.plan_id != plan_id {

@@ -212,7 +212,13 @@ fn launch(
         .arg(&file)
         .arg("--run-dir")
         .arg(dir.join("run"))
-        .args(["--status-period", "0.5", "--kill-timeout", kill_timeout])
+        .args([
+            "--status-period",
+            "0.5",
+            "--kill-timeout",
+            kill_timeout,
+            "--no-log",
+        ])
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
         .spawn()
