@@ -28,16 +28,18 @@ pub struct SafetySettings {
     pub damping_per_effort: f64,
     /// A measured CoM this far below its nominal height means a fall: stop walking [m].
     pub fall_height_drop: f64,
+    /// Fraction of the ankle effort limits the contact forces may ask for.
+    pub ankle_torque_margin: f64,
 }
 
 impl Default for SafetySettings {
     fn default() -> Self {
-        Self { hold_ticks: 20, damping_per_effort: 0.1, fall_height_drop: 0.35 }
+        Self { hold_ticks: 20, damping_per_effort: 0.1, fall_height_drop: 0.35, ankle_torque_margin: 0.85 }
     }
 }
 
 /// Everything tunable, from defaults with named overrides (TOML through serde).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ControllerSettings {
     pub wbc: WbcSettings,
@@ -46,6 +48,21 @@ pub struct ControllerSettings {
     pub cmp: CmpLawSettings,
     pub plan_check: PlanCheckSettings,
     pub safety: SafetySettings,
+}
+
+impl Default for ControllerSettings {
+    fn default() -> Self {
+        Self {
+            // DESIGN's 0.5 left the swing foot 8° short of its yaw when turning in place
+            // in our sim (the pelvis and chest objectives win); 5 lands it within 1-3°.
+            wbc: WbcSettings { swing_foot_angular_weight: 5.0, ..WbcSettings::default() },
+            gains: WholeBodyGains::default(),
+            walking: WalkingSettings::default(),
+            cmp: CmpLawSettings::default(),
+            plan_check: PlanCheckSettings::default(),
+            safety: SafetySettings::default(),
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -132,6 +149,31 @@ pub struct ControllerCore {
     pub report: TickReport,
     plan_id: i64,
     last_time: f64,
+    /// Usable ankle torques [pitch (aky), roll (akx)] after the safety margin [N m].
+    ankle_limits: [f64; 2],
+}
+
+/// The part of `foothold` (sole frame, origin under the ankle) where a CoP carrying `fz`
+/// stays within the ankle's torque limits: |cop_x| fz ≤ τ_aky and |cop_y| fz ≤ τ_akx.
+/// The QP does not see joint torque limits, so its contact points must not ask for more.
+fn ankle_feasible(foothold: &ConvexPolygon, fz: f64, limits: &[f64; 2]) -> ConvexPolygon {
+    let fz = fz.max(1.0);
+    let hx = limits[0] / fz;
+    let hy = limits[1] / fz;
+    let mut p = *foothold;
+    for (a, d) in [
+        (Vector2::new(hx, 0.0), Vector2::new(0.0, 1.0)),
+        (Vector2::new(-hx, 0.0), Vector2::new(0.0, -1.0)),
+        (Vector2::new(0.0, hy), Vector2::new(-1.0, 0.0)),
+        (Vector2::new(0.0, -hy), Vector2::new(1.0, 0.0)),
+    ] {
+        p = p.clip_left_of(&a, &d);
+    }
+    if p.is_empty() {
+        *foothold
+    } else {
+        p
+    }
 }
 
 fn full_sole() -> ConvexPolygon {
@@ -156,6 +198,11 @@ impl ControllerCore {
             *d = settings.safety.damping_per_effort * e;
         }
         let sole = full_sole();
+        let limit_of = |name: &str| {
+            let j = model::atlas::JOINT_NAMES.iter().position(|n| *n == name).unwrap_or(0);
+            whole_body.effort_limits()[j] * settings.safety.ankle_torque_margin
+        };
+        let ankle_limits = [limit_of("l_leg_aky"), limit_of("l_leg_akx")];
         Ok(Self {
             cmp_law: CmpLaw::new(settings.cmp),
             whole_body,
@@ -180,6 +227,7 @@ impl ControllerCore {
             report: TickReport::default(),
             plan_id: 0,
             last_time: f64::NAN,
+            ankle_limits,
             settings,
         })
     }
@@ -387,9 +435,14 @@ impl ControllerCore {
                 cop_desired[side] = None;
             }
         }
+        let contact_points = [0, 1].map(|side| {
+            let limits = &self.ankle_limits;
+            let usable = ankle_feasible(self.footholds[side].foothold(), state.feet[side].fz, limits);
+            crate::foothold::contact_points::contact_points(&usable)
+        });
         let desired = WholeBodyDesired {
             in_contact: out.in_contact,
-            contact_points_sole: [self.footholds[0].contact_points(), self.footholds[1].contact_points()],
+            contact_points_sole: contact_points,
             cop_desired_sole: cop_desired,
             swing: out.swing,
             momentum_rate_xy: cmp.linear_momentum_rate.xy(),
@@ -398,6 +451,10 @@ impl ControllerCore {
             yaw: self.yaw,
         };
         let wb = self.whole_body.solve(state, &desired)?;
+        if wb.saturated != 0 && std::env::var_os("FOOTHOLD_DEBUG").is_some() {
+            let names: Vec<&str> = (0..NUM_JOINTS).filter(|j| wb.saturated & (1 << j) != 0).map(|j| model::atlas::JOINT_NAMES[j]).collect();
+            eprintln!("t={:.3} saturated: {:?}", time, names);
+        }
         for side in 0..2 {
             self.cop_desired_last[side] = cop_desired[side].or(wb.cop_qp_sole[side]).unwrap_or_default();
         }

@@ -139,6 +139,8 @@ pub struct WholeBodyOutput {
     pub qp_solve_us: f64,
     /// |floating-base rows of τ|: ≈ 0 when forces and v̇ are consistent.
     pub base_residual: f64,
+    /// Joints whose inverse-dynamics torque exceeded the effort limit this tick (bit j).
+    pub saturated: u32,
 }
 
 pub struct WholeBodyController {
@@ -240,6 +242,7 @@ impl WholeBodyController {
                 qp_iterations: 0,
                 qp_solve_us: 0.0,
                 base_residual: 0.0,
+                saturated: 0,
             },
             data,
             model,
@@ -437,8 +440,12 @@ impl WholeBodyController {
         let out = &mut self.output;
         out.base_residual = self.tau.rows(0, 6).norm();
         let leak = self.gains.velocity_integration_leak;
+        out.saturated = 0;
         for j in 0..NUM_JOINTS {
             let t = self.tau[6 + j];
+            if t.abs() > self.effort_limit[j] {
+                out.saturated |= 1 << j;
+            }
             if !t.is_finite() {
                 return Err(WbcError::InvalidInput("inverse dynamics gave a non-finite torque"));
             }

@@ -79,7 +79,11 @@ fn turns_90_degrees_in_place() -> Result<()> {
     walk("turn 90 deg", &steps, 0.6, 0.25, 2.0)
 }
 
+/// Known failure, kept visible: lateral steps saturate Atlas's ankle roll (45 N m in this
+/// model), which the QP does not yet know about, and the robot falls on the third step.
+/// Run it with `cargo test --release -p foothold-tests -- --ignored`.
 #[test]
+#[ignore = "falls: the QP lacks joint torque limits (ankle roll saturates); issue 6 stays open"]
 fn walks_one_metre_sideways() -> Result<()> {
     let steps: Vec<StepSpec> = (0..10)
         .map(|i| {

@@ -37,7 +37,7 @@ impl Default for WalkingSettings {
             omega0: 3.0,
             final_transfer_time: 1.0,
             touchdown_force: 100.0,
-            touchdown_min_phase: 0.6,
+            touchdown_min_phase: 0.8,
             overrun_descent_speed: 0.1,
             max_swing_overrun: 0.3,
             lookahead_steps: 3,

@@ -15,6 +15,9 @@ pub struct SwingSample {
     pub angular_acceleration: Vector3<f64>,
 }
 
+/// Fraction of the swing over which the foot turns to its landing orientation.
+pub const ORIENTATION_FRACTION: f64 = 0.7;
+
 #[derive(Clone, Copy, Debug)]
 pub struct SwingTrajectory {
     start: Vector3<f64>,
