@@ -266,7 +266,7 @@ pub fn read_series(path: &Path, truth_every: usize) -> Result<LogSeries> {
             },
             crate::operator::SIM_TRUTH => {
                 truth_seen += 1;
-                if (truth_seen - 1) % truth_every.max(1) == 0 {
+                if (truth_seen - 1).is_multiple_of(truth_every.max(1)) {
                     match sim_truth_t::decode(&ev.data) {
                         Ok(m) => s.truth.push(m),
                         Err(_) => s.undecodable += 1,
@@ -376,7 +376,8 @@ pub fn grp_png(s: &LogSeries, every: usize, path: &Path) -> Result<()> {
             )))
             .map_err(draw_err)?;
     }
-    let series: [(&str, RGBColor, fn(&controller_status_t) -> (f64, f64)); 4] = [
+    type Point = fn(&controller_status_t) -> (f64, f64);
+    let series: [(&str, RGBColor, Point); 4] = [
         ("CoP", RGBColor(0, 150, 0), |m| (m.cop[0], m.cop[1])),
         ("CMP desired", RGBColor(230, 140, 0), |m| {
             (m.cmp_desired[0], m.cmp_desired[1])

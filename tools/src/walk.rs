@@ -197,11 +197,27 @@ impl WalkTask {
                             self.settings.accept_timeout.as_secs_f64()
                         ));
                     }
-                } else if s.step_index as usize >= steps
-                    && s.state == controller_status_t::STATE_STANDING
-                {
+                } else {
+                    // The controller counts steps from 0 and sets -1 when done.
+                    if swinging.is_some_and(|k| s.step_index != k) {
+                        completed += 1;
+                        swinging = None;
+                    }
+                    if s.state == controller_status_t::STATE_SWING && s.step_index >= 0 {
+                        swinging = Some(s.step_index);
+                    }
                     self.phase =
-                        WalkPhase::Done(format!("walked all {steps} steps of plan {plan_id}"));
+                        if completed >= steps && s.state == controller_status_t::STATE_STANDING {
+                            WalkPhase::Done(format!("walked all {steps} steps of plan {plan_id}"))
+                        } else {
+                            WalkPhase::Walking {
+                                plan_id,
+                                since,
+                                steps,
+                                completed,
+                                swinging,
+                            }
+                        };
                 }
             }
             WalkPhase::Done(_) | WalkPhase::Failed(_) => {}
@@ -328,11 +344,27 @@ mod tests {
         let p = plan_for(req, 4, footstep_plan_t::STATUS_OK);
         let a = w.step(t0 + Duration::from_secs(4), Some(&standing), None, &[p]);
         assert!(matches!(&a[0], WalkAction::Commit(c) if c.plan_id == 42));
-        let walking = status(42, 2, controller_status_t::STATE_SWING);
-        w.step(t0 + Duration::from_secs(5), Some(&walking), None, &[]);
-        assert!(!w.finished());
-        let end = status(42, 4, controller_status_t::STATE_STANDING);
-        w.step(t0 + Duration::from_secs(9), Some(&end), None, &[]);
+        // Taking the plan, still standing before the first step: not done.
+        let taken = status(42, -1, controller_status_t::STATE_STANDING);
+        w.step(t0 + Duration::from_secs(4), Some(&taken), None, &[]);
+        assert!(!w.finished(), "{:?}", w.phase);
+        // As the controller reports it: transfer and swing per step, then
+        // -1 in to_standing and standing.
+        let mut t = t0 + Duration::from_secs(5);
+        for k in 0..4 {
+            for st in [
+                controller_status_t::STATE_TRANSFER,
+                controller_status_t::STATE_SWING,
+            ] {
+                w.step(t, Some(&status(42, k, st)), None, &[]);
+                t += Duration::from_millis(300);
+            }
+        }
+        let to_standing = status(42, -1, controller_status_t::STATE_TO_STANDING);
+        w.step(t, Some(&to_standing), None, &[]);
+        assert!(!w.finished(), "{:?}", w.phase);
+        let end = status(42, -1, controller_status_t::STATE_STANDING);
+        w.step(t, Some(&end), None, &[]);
         assert_eq!(
             w.phase,
             WalkPhase::Done("walked all 4 steps of plan 42".into())

@@ -142,8 +142,10 @@ fn stand_in_session(
         let (_d, pushes) = lcm
             .subscribe_channel::<sim_command_t>("SIM_COMMAND", Delivery::Queue(16))
             .unwrap();
-        let mut status = controller_status_t::default();
-        status.plan_id = 77;
+        let mut status = controller_status_t {
+            plan_id: 77,
+            ..Default::default()
+        };
         for (f, p) in status.feet.iter_mut().zip(controller_feet()) {
             f.sole_pose = p;
             f.in_contact = true;

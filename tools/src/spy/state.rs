@@ -102,7 +102,7 @@ impl ChannelStats {
 
     /// Longest gap between two messages [s].
     pub fn max_gap_s(&self) -> Option<f64> {
-        (self.intervals.n > 0).then(|| self.intervals.max * 1e-6)
+        (self.intervals.n > 0).then_some(self.intervals.max * 1e-6)
     }
 
     /// (rate Hz, bandwidth B/s, jitter s) over the last [`LIVE_WINDOW_US`] before `now_us`.
