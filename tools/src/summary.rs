@@ -16,6 +16,9 @@ use crate::plot::{read_series, LogSeries};
 pub struct Exploration {
     pub foot: &'static str,
     pub step_index: i32,
+    /// Reached EXPLORE_DONE; false when the exploration was cut short
+    /// (the foot left contact, the robot fell, the log ended).
+    pub finished: bool,
     /// Sim time at the start [s since the first CONTROLLER_STATUS].
     pub start_s: f64,
     /// The controller's own exploration time at the end [s].
@@ -207,39 +210,64 @@ pub fn summarize(s: &LogSeries, scenario: &str, goal: Option<[f64; 3]>) -> RunSu
         out.distance_to_goal_m = goal.map(|g| (mid[0] - g[0]).hypot(mid[1] - g[1]));
     }
 
-    // Explorations: RUNNING (or WAITING) .. DONE per foot.
+    // Explorations: WAITING/RUNNING .. DONE per foot; one that stops
+    // without DONE is recorded as unfinished.
+    let active = |p: i8| p == foot_status_t::EXPLORE_WAITING || p == foot_status_t::EXPLORE_RUNNING;
     let mut start: [Option<(i64, i32)>; 2] = [None, None];
-    let mut prev: [i8; 2] = [foot_status_t::EXPLORE_NONE; 2];
+    let mut prev: [Option<(i64, foot_status_t)>; 2] = [None, None];
+    let record = |out: &mut RunSummary,
+                  side: usize,
+                  utime: i64,
+                  f: &foot_status_t,
+                  t_start: i64,
+                  step: i32,
+                  finished: bool| {
+        let truth = nearest_truth(&s.truth, utime)
+            .map(|t| t.feet[side].vertices.clone())
+            .unwrap_or_default();
+        let (detected_area_cm2, true_area_cm2, outside, excess) =
+            compare(&f.current_foothold.vertices, &truth);
+        out.explorations.push(Exploration {
+            foot: if side == 0 { "left" } else { "right" },
+            step_index: step,
+            finished,
+            start_s: secs(t_start),
+            duration_s: f.exploration_time,
+            crops: f.num_crops,
+            detected_area_cm2,
+            true_area_cm2,
+            true_outside_max_m: if truth.is_empty() { f64::NAN } else { outside },
+            detected_excess_max_m: if truth.is_empty() { f64::NAN } else { excess },
+        });
+    };
     for m in &s.status {
         for side in 0..2 {
             let f = &m.feet[side];
             let phase = f.exploration_phase;
-            let active =
-                |p: i8| p == foot_status_t::EXPLORE_WAITING || p == foot_status_t::EXPLORE_RUNNING;
-            if active(phase) && !active(prev[side]) {
+            let was = prev[side]
+                .as_ref()
+                .map(|(_, p)| p.exploration_phase)
+                .unwrap_or(foot_status_t::EXPLORE_NONE);
+            if active(phase) && !active(was) {
                 start[side] = Some((m.utime, m.step_index));
             }
-            if phase == foot_status_t::EXPLORE_DONE && prev[side] != foot_status_t::EXPLORE_DONE {
+            if phase == foot_status_t::EXPLORE_DONE && was != foot_status_t::EXPLORE_DONE {
                 if let Some((t_start, step)) = start[side].take() {
-                    let truth = nearest_truth(&s.truth, m.utime)
-                        .map(|t| t.feet[side].vertices.clone())
-                        .unwrap_or_default();
-                    let (detected_area_cm2, true_area_cm2, outside, excess) =
-                        compare(&f.current_foothold.vertices, &truth);
-                    out.explorations.push(Exploration {
-                        foot: if side == 0 { "left" } else { "right" },
-                        step_index: step,
-                        start_s: secs(t_start),
-                        duration_s: f.exploration_time,
-                        crops: f.num_crops,
-                        detected_area_cm2,
-                        true_area_cm2,
-                        true_outside_max_m: if truth.is_empty() { f64::NAN } else { outside },
-                        detected_excess_max_m: if truth.is_empty() { f64::NAN } else { excess },
-                    });
+                    record(&mut out, side, m.utime, f, t_start, step, true);
+                }
+            } else if !active(phase) && active(was) {
+                if let (Some((t_start, step)), Some((u, p))) =
+                    (start[side].take(), prev[side].as_ref())
+                {
+                    record(&mut out, side, *u, p, t_start, step, false);
                 }
             }
-            prev[side] = phase;
+            prev[side] = Some((m.utime, f.clone()));
+        }
+    }
+    for side in 0..2 {
+        if let (Some((t_start, step)), Some((u, p))) = (start[side].take(), prev[side].as_ref()) {
+            record(&mut out, side, *u, p, t_start, step, false);
         }
     }
     out
@@ -307,9 +335,10 @@ pub fn text(s: &RunSummary) -> String {
         for e in &s.explorations {
             let _ = writeln!(
                 o,
-                "  {:<5} {:>4} {:>7.2} {:>6.2} {:>5} {:>9.1} {:>9.1} {:>10.1} {:>10.1}",
+                "  {:<5} {:>4} {:>4} {:>7.2} {:>6.2} {:>5} {:>9.1} {:>9.1} {:>10.1} {:>10.1}",
                 e.foot,
                 e.step_index,
+                if e.finished { "yes" } else { "no" },
                 e.start_s,
                 e.duration_s,
                 e.crops,
@@ -420,6 +449,7 @@ mod tests {
         assert!((r.fall_times_s[0] - 2.5).abs() < 1e-9);
         assert_eq!(r.explorations.len(), 1, "{:?}", r.explorations);
         let e = &r.explorations[0];
+        assert!(e.finished);
         assert_eq!((e.foot, e.step_index, e.crops), ("left", 1, 2));
         assert!((e.start_s - 0.1).abs() < 1e-9 && (e.duration_s - 1.3).abs() < 1e-12);
         assert!((e.detected_area_cm2 - 0.14 * 0.134 * 1e4).abs() < 1e-6);
@@ -433,5 +463,41 @@ mod tests {
         assert!((r.final_mid_feet.unwrap()[0] - 0.5).abs() < 1e-12);
         assert!((r.distance_to_goal_m.unwrap() - 0.5).abs() < 1e-12);
         assert!(text(&r).contains("steps 3 of 4"));
+    }
+
+    #[test]
+    fn an_exploration_cut_short_is_recorded_unfinished() {
+        let mk = |utime: i64, phase: i8, t: f64| {
+            let mut m = controller_status_t {
+                utime,
+                step_index: 2,
+                ..Default::default()
+            };
+            m.feet[1].exploration_phase = phase;
+            m.feet[1].exploration_time = t;
+            m
+        };
+        let s = LogSeries {
+            status: vec![
+                mk(0, foot_status_t::EXPLORE_NONE, 0.0),
+                mk(100_000, foot_status_t::EXPLORE_WAITING, 0.0),
+                mk(200_000, foot_status_t::EXPLORE_RUNNING, 0.1),
+                mk(700_000, foot_status_t::EXPLORE_RUNNING, 0.6),
+                mk(800_000, foot_status_t::EXPLORE_NONE, 0.0),
+                mk(900_000, foot_status_t::EXPLORE_RUNNING, 0.1),
+            ],
+            ..Default::default()
+        };
+        let r = summarize(&s, "x", None);
+        assert_eq!(r.explorations.len(), 2, "{:?}", r.explorations);
+        let (a, b) = (&r.explorations[0], &r.explorations[1]);
+        assert!(!a.finished && !b.finished);
+        assert_eq!((a.foot, a.step_index), ("right", 2));
+        assert!((a.start_s - 0.1).abs() < 1e-12 && (a.duration_s - 0.6).abs() < 1e-12);
+        assert!(
+            (b.start_s - 0.9).abs() < 1e-12,
+            "one still running when the log ends"
+        );
+        assert!(a.true_outside_max_m.is_nan(), "no truth, no error figure");
     }
 }
