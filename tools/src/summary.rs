@@ -321,9 +321,10 @@ pub fn text(s: &RunSummary) -> String {
         let _ = writeln!(o, "explorations:");
         let _ = writeln!(
             o,
-            "  {:<5} {:>4} {:>7} {:>6} {:>5} {:>9} {:>9} {:>10} {:>10}",
+            "  {:<5} {:>4} {:>4} {:>7} {:>6} {:>5} {:>9} {:>9} {:>10} {:>10}",
             "foot",
             "step",
+            "done",
             "start s",
             "dur s",
             "crops",
