@@ -256,9 +256,12 @@ impl WalkTask {
                     g[0], g[1], g[2]
                 )
             }
-            WalkPhase::Walking { plan_id, steps, .. } => {
-                format!("walking plan {plan_id} ({steps} steps)")
-            }
+            WalkPhase::Walking {
+                plan_id,
+                steps,
+                completed,
+                ..
+            } => format!("walking plan {plan_id}: {completed} of {steps} steps done"),
             WalkPhase::Done(r) => format!("done: {r}"),
             WalkPhase::Failed(r) => format!("FAILED: {r}"),
         }];
