@@ -14,7 +14,7 @@ packages=(
   libclang-dev clang
   default-jdk-headless libjchart2d-java
   python3 python3-venv python3-dev
-  iproute2 procps
+  iproute2 procps util-linux
   fonts-dejavu-core libfontconfig1-dev
   hyperfine
 )
@@ -30,6 +30,10 @@ as_root ip link set lo multicast on
 if ! ip route show | grep -q '^239\.255\.0\.0/16 dev lo'; then
   as_root ip route add 239.255.0.0/16 dev lo
 fi
+
+# Fragmented LCM messages (terrain maps, long plans) arrive as bursts of 64 kB datagrams;
+# the lcm crate asks for an 8 MiB receive buffer, which the kernel caps at rmem_max.
+as_root sysctl -q -w net.core.rmem_max=8388608 || echo "setup: could not raise net.core.rmem_max (large messages have less margin)"
 
 if [ -x "$here/scripts/python-env.sh" ] || [ -f "$here/scripts/python-env.sh" ]; then
   echo "setup: python virtualenv in $here/.venv"
