@@ -10,8 +10,8 @@ use crate::foothold::{FootMeasurement, FootholdEstimator, FootholdEstimatorSetti
 use crate::polygon::ConvexPolygon;
 use crate::robot_state::RobotState;
 use crate::walking::{
-    check_plan, FootSense, FootholdKind, Footstep, Phase, PlanCheckSettings, PlanRejection, Side, Walking,
-    WalkingOutput, WalkingSettings,
+    check_plan, FootSense, FootholdKind, Footstep, Phase, PlanCheckSettings, PlanRejection, Side,
+    Walking, WalkingOutput, WalkingSettings,
 };
 use crate::wbc::{MomentumWeight, WbcError, WbcSettings};
 use crate::whole_body::{Kinematics, WholeBodyController, WholeBodyDesired, WholeBodyGains};
@@ -34,7 +34,12 @@ pub struct SafetySettings {
 
 impl Default for SafetySettings {
     fn default() -> Self {
-        Self { hold_ticks: 20, damping_per_effort: 0.1, fall_height_drop: 0.35, ankle_torque_margin: 0.85 }
+        Self {
+            hold_ticks: 20,
+            damping_per_effort: 0.1,
+            fall_height_drop: 0.35,
+            ankle_torque_margin: 0.85,
+        }
     }
 }
 
@@ -55,7 +60,10 @@ impl Default for ControllerSettings {
         Self {
             // DESIGN's 0.5 left the swing foot 8° short of its yaw when turning in place
             // in our sim (the pelvis and chest objectives win); 5 lands it within 1-3°.
-            wbc: WbcSettings { swing_foot_angular_weight: 5.0, ..WbcSettings::default() },
+            wbc: WbcSettings {
+                swing_foot_angular_weight: 5.0,
+                ..WbcSettings::default()
+            },
             gains: WholeBodyGains::default(),
             walking: WalkingSettings::default(),
             cmp: CmpLawSettings::default(),
@@ -87,11 +95,20 @@ pub struct JointCommand {
 
 impl JointCommand {
     pub fn damping(gains: &[f64; NUM_JOINTS]) -> Self {
-        Self { effort: [0.0; NUM_JOINTS], velocity: [0.0; NUM_JOINTS], k_qd_p: *gains, feed_forward: false }
+        Self {
+            effort: [0.0; NUM_JOINTS],
+            velocity: [0.0; NUM_JOINTS],
+            k_qd_p: *gains,
+            feed_forward: false,
+        }
     }
 
     pub fn is_finite(&self) -> bool {
-        self.effort.iter().chain(self.velocity.iter()).chain(self.k_qd_p.iter()).all(|v| v.is_finite())
+        self.effort
+            .iter()
+            .chain(self.velocity.iter())
+            .chain(self.k_qd_p.iter())
+            .all(|v| v.is_finite())
     }
 }
 
@@ -186,7 +203,8 @@ fn yaw_of(p: &Isometry3<f64>) -> f64 {
 }
 
 fn mean_yaw(a: f64, b: f64) -> f64 {
-    let d = (b - a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
+    let d = (b - a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+        - std::f64::consts::PI;
     a + d / 2.0
 }
 
@@ -199,7 +217,10 @@ impl ControllerCore {
         }
         let sole = full_sole();
         let limit_of = |name: &str| {
-            let j = model::atlas::JOINT_NAMES.iter().position(|n| *n == name).unwrap_or(0);
+            let j = model::atlas::JOINT_NAMES
+                .iter()
+                .position(|n| *n == name)
+                .unwrap_or(0);
             whole_body.effort_limits()[j] * settings.safety.ankle_torque_margin
         };
         let ankle_limits = [limit_of("l_leg_aky"), limit_of("l_leg_akx")];
@@ -295,7 +316,12 @@ impl ControllerCore {
         result
     }
 
-    fn try_commit(&mut self, plan_time: f64, start_feet: &[Isometry3<f64>; 2], steps: Vec<Footstep>) -> Result<(), PlanRejection> {
+    fn try_commit(
+        &mut self,
+        plan_time: f64,
+        start_feet: &[Isometry3<f64>; 2],
+        steps: Vec<Footstep>,
+    ) -> Result<(), PlanRejection> {
         if self.mode != Mode::Active {
             return Err(PlanRejection::Busy("in a safe mode"));
         }
@@ -306,7 +332,13 @@ impl ControllerCore {
             return Err(PlanRejection::Busy("walking"));
         }
         let age = self.last_time - plan_time;
-        check_plan(&self.settings.plan_check, age, start_feet, &kin.sole_pose, &steps)?;
+        check_plan(
+            &self.settings.plan_check,
+            age,
+            start_feet,
+            &kin.sole_pose,
+            &steps,
+        )?;
         walking.start_plan(steps, self.last_time);
         Ok(())
     }
@@ -370,8 +402,14 @@ impl ControllerCore {
         self.kinematics = Some(kin);
         let time = state.time;
         let feet = [
-            FootSense { sole_pose: kin.sole_pose[0], fz: state.feet[0].fz },
-            FootSense { sole_pose: kin.sole_pose[1], fz: state.feet[1].fz },
+            FootSense {
+                sole_pose: kin.sole_pose[0],
+                fz: state.feet[0].fz,
+            },
+            FootSense {
+                sole_pose: kin.sole_pose[1],
+                fz: state.feet[1].fz,
+            },
         ];
         if self.walking.is_none() {
             self.com_height = kin.com.z;
@@ -379,12 +417,18 @@ impl ControllerCore {
             for f in self.footholds.iter_mut() {
                 f.touchdown(time, None, false);
             }
-            self.walking = Some(Walking::new(self.settings.walking, &feet, [self.full_sole, self.full_sole], time));
+            self.walking = Some(Walking::new(
+                self.settings.walking,
+                &feet,
+                [self.full_sole, self.full_sole],
+                time,
+            ));
         }
         let walking = self.walking.as_mut().expect("initialised above");
         let out = walking.step(time, &feet);
         if let Some(step) = out.touchdown {
-            let expected = (!step.foothold.is_empty()).then_some((&step.foothold, step.foothold_kind));
+            let expected =
+                (!step.foothold.is_empty()).then_some((&step.foothold, step.foothold_kind));
             self.footholds[step.side.index()].touchdown(time, expected, step.explore);
         }
         // Foothold estimation on the feet in contact.
@@ -393,7 +437,9 @@ impl ControllerCore {
             if !out.in_contact[side] {
                 continue;
             }
-            let Some(cop) = state.feet[side].cop_sole else { continue };
+            let Some(cop) = state.feet[side].cop_sole else {
+                continue;
+            };
             let m = FootMeasurement {
                 cop_sole: cop,
                 fz: state.feet[side].fz,
@@ -437,7 +483,8 @@ impl ControllerCore {
         }
         let contact_points = [0, 1].map(|side| {
             let limits = &self.ankle_limits;
-            let usable = ankle_feasible(self.footholds[side].foothold(), state.feet[side].fz, limits);
+            let usable =
+                ankle_feasible(self.footholds[side].foothold(), state.feet[side].fz, limits);
             crate::foothold::contact_points::contact_points(&usable)
         });
         let desired = WholeBodyDesired {
@@ -452,11 +499,16 @@ impl ControllerCore {
         };
         let wb = self.whole_body.solve(state, &desired)?;
         if wb.saturated != 0 && std::env::var_os("FOOTHOLD_DEBUG").is_some() {
-            let names: Vec<&str> = (0..NUM_JOINTS).filter(|j| wb.saturated & (1 << j) != 0).map(|j| model::atlas::JOINT_NAMES[j]).collect();
+            let names: Vec<&str> = (0..NUM_JOINTS)
+                .filter(|j| wb.saturated & (1 << j) != 0)
+                .map(|j| model::atlas::JOINT_NAMES[j])
+                .collect();
             eprintln!("t={:.3} saturated: {:?}", time, names);
         }
         for side in 0..2 {
-            self.cop_desired_last[side] = cop_desired[side].or(wb.cop_qp_sole[side]).unwrap_or_default();
+            self.cop_desired_last[side] = cop_desired[side]
+                .or(wb.cop_qp_sole[side])
+                .unwrap_or_default();
         }
         let mut cop_world = Vector2::zeros();
         let mut fz = 0.0;
@@ -477,12 +529,20 @@ impl ControllerCore {
             }
         }
         self.report = TickReport {
-            cop_qp_world: if fz_qp > 0.0 { cop_qp / fz_qp } else { Vector2::zeros() },
+            cop_qp_world: if fz_qp > 0.0 {
+                cop_qp / fz_qp
+            } else {
+                Vector2::zeros()
+            },
             icp,
             icp_desired: out.icp.icp,
             cmp_desired: cmp.cmp_desired,
             cmp_qp: wb.cmp_qp,
-            cop_world: if fz > 0.0 { cop_world / fz } else { Vector2::zeros() },
+            cop_world: if fz > 0.0 {
+                cop_world / fz
+            } else {
+                Vector2::zeros()
+            },
             com: kin.com,
             com_velocity: kin.com_velocity,
             qp_ok: true,

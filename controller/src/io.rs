@@ -57,16 +57,23 @@ impl Default for IoSettings {
 /// Run the controller until `stop` is set (or the time limit).
 pub fn run(core: &mut ControllerCore, settings: IoSettings, stop: &AtomicBool) -> Result<()> {
     let mut lcm = Lcm::new(settings.url.as_deref()).context("opening LCM")?;
-    let (state_sub, states) = lcm.subscribe_channel::<robot_state_t>(EST_ROBOT_STATE, Delivery::KeepLatest)?;
-    let (plan_sub, plans) = lcm.subscribe_channel::<footstep_plan_t>(COMMITTED_FOOTSTEP_PLAN, Delivery::Queue(16))?;
-    let (stop_sub, stops) = lcm.subscribe_channel::<plan_control_t>(STOP_WALKING, Delivery::Queue(16))?;
+    let (state_sub, states) =
+        lcm.subscribe_channel::<robot_state_t>(EST_ROBOT_STATE, Delivery::KeepLatest)?;
+    let (plan_sub, plans) =
+        lcm.subscribe_channel::<footstep_plan_t>(COMMITTED_FOOTSTEP_PLAN, Delivery::Queue(16))?;
+    let (stop_sub, stops) =
+        lcm.subscribe_channel::<plan_control_t>(STOP_WALKING, Delivery::Queue(16))?;
     let subs: [&Subscription; 3] = [&state_sub, &plan_sub, &stop_sub];
 
     let mut state = RobotState::new();
     let mut map = JointMap::default();
     let mut command = atlas_command_t::default();
     let mut status = controller_status_t::default();
-    let mut heartbeat = process_status_t { name: "controller".into(), pid: std::process::id() as i32, ..Default::default() };
+    let mut heartbeat = process_status_t {
+        name: "controller".into(),
+        pid: std::process::id() as i32,
+        ..Default::default()
+    };
     let mut last_state_wall: Option<Instant> = None;
     let mut last_heartbeat = Instant::now();
     let mut ticks_at_heartbeat = 0i64;
@@ -109,7 +116,14 @@ pub fn run(core: &mut ControllerCore, settings: IoSettings, stop: &AtomicBool) -
                     let tick_us = t0.elapsed().as_secs_f64() * 1e6;
                     if core.counters.ticks % settings.status_every.max(1) as i64 == 0 {
                         let errors: u64 = subs.iter().map(|s| s.stats().decode_errors()).sum();
-                        fill_status(&mut status, core, state.utime, tick_us, errors as i64 + bad_states, state.time);
+                        fill_status(
+                            &mut status,
+                            core,
+                            state.utime,
+                            tick_us,
+                            errors as i64 + bad_states,
+                            state.time,
+                        );
                         lcm.publish(CONTROLLER_STATUS, &status)?;
                     }
                     if settings.max_time.is_some_and(|m| state.time >= m) {
@@ -129,11 +143,18 @@ pub fn run(core: &mut ControllerCore, settings: IoSettings, stop: &AtomicBool) -
                 }
             }
         }
-        let limit = if settings.realtime { settings.stale_after } else { settings.lost_after };
+        let limit = if settings.realtime {
+            settings.stale_after
+        } else {
+            settings.lost_after
+        };
         if let Some(t) = last_state_wall {
             if t.elapsed() > limit && core.mode() != Mode::SafeDamping {
                 core.enter_safe_mode("EST_ROBOT_STATE went stale", true);
-                eprintln!("controller: EST_ROBOT_STATE stale for {:?}: safe damping", t.elapsed());
+                eprintln!(
+                    "controller: EST_ROBOT_STATE stale for {:?}: safe damping",
+                    t.elapsed()
+                );
             }
         }
         if last_heartbeat.elapsed() >= Duration::from_secs(1) {
@@ -144,7 +165,11 @@ pub fn run(core: &mut ControllerCore, settings: IoSettings, stop: &AtomicBool) -
                 .map_or(0, |d| d.as_micros() as i64);
             heartbeat.rate_hz = (core.counters.ticks - ticks_at_heartbeat) as f64 / dt;
             heartbeat.ticks = core.counters.ticks;
-            heartbeat.decode_errors = subs.iter().map(|s| s.stats().decode_errors() as i64).sum::<i64>() + bad_states;
+            heartbeat.decode_errors = subs
+                .iter()
+                .map(|s| s.stats().decode_errors() as i64)
+                .sum::<i64>()
+                + bad_states;
             heartbeat.health = match core.mode() {
                 Mode::Active => process_status_t::HEALTH_OK,
                 Mode::Hold => process_status_t::HEALTH_WARN,
@@ -152,7 +177,11 @@ pub fn run(core: &mut ControllerCore, settings: IoSettings, stop: &AtomicBool) -
             };
             heartbeat.message = format!(
                 "{} qp_failures={} stale={} rejected_plans={} {}",
-                status.state_name, core.counters.qp_failures, core.counters.stale_state_events, core.counters.plans_rejected, core.last_error
+                status.state_name,
+                core.counters.qp_failures,
+                core.counters.stale_state_events,
+                core.counters.plans_rejected,
+                core.last_error
             );
             lcm.publish(PROCESS_STATUS, &heartbeat)?;
             ticks_at_heartbeat = core.counters.ticks;

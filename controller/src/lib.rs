@@ -13,6 +13,6 @@ pub mod io;
 pub mod messages;
 pub mod polygon;
 pub mod robot_state;
-pub mod whole_body;
 pub mod walking;
 pub mod wbc;
+pub mod whole_body;

@@ -6,7 +6,9 @@ use crate::foothold::ExplorationPhase;
 use crate::polygon::ConvexPolygon;
 use crate::walking::{FootholdKind, Footstep, Phase, Side};
 use lcmtypes::bot_core::{atlas_command_t, position_3d_t};
-use lcmtypes::foothold::{controller_status_t, foot_status_t, foothold_t, footstep_plan_t, footstep_t};
+use lcmtypes::foothold::{
+    controller_status_t, foot_status_t, foothold_t, footstep_plan_t, footstep_t,
+};
 use model::atlas::{JOINT_NAMES, NUM_JOINTS};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector2};
 
@@ -15,11 +17,21 @@ pub enum PlanMessageError {
     #[error("plan {plan_id}: num_steps {num} but {len} steps")]
     Count { plan_id: i64, num: i32, len: usize },
     #[error("plan {plan_id}: step {index} has side {side}, not LEFT(0) or RIGHT(1)")]
-    Side { plan_id: i64, index: usize, side: i8 },
+    Side {
+        plan_id: i64,
+        index: usize,
+        side: i8,
+    },
     #[error("plan {plan_id}: a pose is not finite or its quaternion is not unit")]
     Pose { plan_id: i64 },
-    #[error("plan {plan_id} has status {status} ({reason}); only OK or PARTIAL plans can be walked")]
-    Status { plan_id: i64, status: i8, reason: String },
+    #[error(
+        "plan {plan_id} has status {status} ({reason}); only OK or PARTIAL plans can be walked"
+    )]
+    Status {
+        plan_id: i64,
+        status: i8,
+        reason: String,
+    },
 }
 
 pub fn pose_from_msg(p: &position_3d_t) -> Option<Isometry3<f64>> {
@@ -28,7 +40,10 @@ pub fn pose_from_msg(p: &position_3d_t) -> Option<Isometry3<f64>> {
     if !(t.iter().chain(q.coords.iter()).all(|v| v.is_finite())) || (q.norm() - 1.0).abs() > 1e-3 {
         return None;
     }
-    Some(Isometry3::from_parts(Translation3::new(t[0], t[1], t[2]), UnitQuaternion::from_quaternion(q)))
+    Some(Isometry3::from_parts(
+        Translation3::new(t[0], t[1], t[2]),
+        UnitQuaternion::from_quaternion(q),
+    ))
 }
 
 pub fn pose_to_msg(p: &Isometry3<f64>) -> position_3d_t {
@@ -81,11 +96,22 @@ pub fn foothold_to_msg(p: &ConvexPolygon, kind: FootholdKind, confidence: f64) -
     }
 }
 
-fn step_from_msg(plan_id: i64, index: usize, s: &footstep_t, full_sole: &ConvexPolygon) -> Result<Footstep, PlanMessageError> {
+fn step_from_msg(
+    plan_id: i64,
+    index: usize,
+    s: &footstep_t,
+    full_sole: &ConvexPolygon,
+) -> Result<Footstep, PlanMessageError> {
     let side = match s.side {
         footstep_t::LEFT => Side::Left,
         footstep_t::RIGHT => Side::Right,
-        side => return Err(PlanMessageError::Side { plan_id, index, side }),
+        side => {
+            return Err(PlanMessageError::Side {
+                plan_id,
+                index,
+                side,
+            })
+        }
     };
     let sole_pose = pose_from_msg(&s.sole_pose).ok_or(PlanMessageError::Pose { plan_id })?;
     let mut foothold = foothold_from_msg(&s.expected_foothold);
@@ -109,12 +135,23 @@ fn step_from_msg(plan_id: i64, index: usize, s: &footstep_t, full_sole: &ConvexP
 /// A committed plan: (plan id, plan time [s], start feet, steps).
 pub type CommittedPlan = (i64, f64, [Isometry3<f64>; 2], Vec<Footstep>);
 
-pub fn plan_from_msg(p: &footstep_plan_t, full_sole: &ConvexPolygon) -> Result<CommittedPlan, PlanMessageError> {
+pub fn plan_from_msg(
+    p: &footstep_plan_t,
+    full_sole: &ConvexPolygon,
+) -> Result<CommittedPlan, PlanMessageError> {
     if p.status != footstep_plan_t::STATUS_OK && p.status != footstep_plan_t::STATUS_PARTIAL {
-        return Err(PlanMessageError::Status { plan_id: p.plan_id, status: p.status, reason: p.reason.clone() });
+        return Err(PlanMessageError::Status {
+            plan_id: p.plan_id,
+            status: p.status,
+            reason: p.reason.clone(),
+        });
     }
     if p.num_steps < 0 || p.num_steps as usize != p.steps.len() {
-        return Err(PlanMessageError::Count { plan_id: p.plan_id, num: p.num_steps, len: p.steps.len() });
+        return Err(PlanMessageError::Count {
+            plan_id: p.plan_id,
+            num: p.num_steps,
+            len: p.steps.len(),
+        });
     }
     let start = [
         pose_from_msg(&p.start_feet[0]).ok_or(PlanMessageError::Pose { plan_id: p.plan_id })?,
@@ -182,7 +219,14 @@ fn v2(v: Vector2<f64>) -> [f64; 2] {
 }
 
 /// CONTROLLER_STATUS from the core's state after a tick.
-pub fn fill_status(msg: &mut controller_status_t, core: &ControllerCore, utime: i64, tick_us: f64, decode_errors: i64, time: f64) {
+pub fn fill_status(
+    msg: &mut controller_status_t,
+    core: &ControllerCore,
+    utime: i64,
+    tick_us: f64,
+    decode_errors: i64,
+    time: f64,
+) {
     let r = &core.report;
     let (state, name) = state_code(core);
     msg.utime = utime;
@@ -191,7 +235,9 @@ pub fn fill_status(msg: &mut controller_status_t, core: &ControllerCore, utime: 
     msg.plan_id = core.plan_id();
     let (step_index, num_steps) = match core.walking() {
         Some(w) => match w.phase() {
-            Phase::Transfer { step } | Phase::Swing { step } => (step as i32, w.steps().len() as i32),
+            Phase::Transfer { step } | Phase::Swing { step } => {
+                (step as i32, w.steps().len() as i32)
+            }
             _ => (-1, w.steps().len() as i32),
         },
         None => (-1, 0),
@@ -206,7 +252,10 @@ pub fn fill_status(msg: &mut controller_status_t, core: &ControllerCore, utime: 
     msg.cop_desired = v2(r.cop_qp_world);
     msg.com = [r.com.x, r.com.y, r.com.z];
     msg.com_velocity = [r.com_velocity.x, r.com_velocity.y, r.com_velocity.z];
-    let contact = core.last_walking_output().map(|o| o.in_contact).unwrap_or([false; 2]);
+    let contact = core
+        .last_walking_output()
+        .map(|o| o.in_contact)
+        .unwrap_or([false; 2]);
     for side in 0..2 {
         let f = &core.footholds()[side];
         let fs: &mut foot_status_t = &mut msg.feet[side];
@@ -228,7 +277,11 @@ pub fn fill_status(msg: &mut controller_status_t, core: &ControllerCore, utime: 
     }
     msg.momentum_weight = r.momentum_weight;
     msg.lunging = r.lunging;
-    msg.qp_status = if r.qp_ok { controller_status_t::QP_OK } else { controller_status_t::QP_FAILED };
+    msg.qp_status = if r.qp_ok {
+        controller_status_t::QP_OK
+    } else {
+        controller_status_t::QP_FAILED
+    };
     msg.qp_iterations = r.qp_iterations as i32;
     msg.qp_solve_us = r.qp_solve_us;
     msg.tick_us = tick_us;

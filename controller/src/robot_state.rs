@@ -26,8 +26,15 @@ pub struct RobotState {
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum StateError {
-    #[error("joint arrays disagree: num_joints {num}, names {names}, positions {pos}, velocities {vel}")]
-    Lengths { num: i16, names: usize, pos: usize, vel: usize },
+    #[error(
+        "joint arrays disagree: num_joints {num}, names {names}, positions {pos}, velocities {vel}"
+    )]
+    Lengths {
+        num: i16,
+        names: usize,
+        pos: usize,
+        vel: usize,
+    },
     #[error("joint `{0}` is missing from EST_ROBOT_STATE")]
     MissingJoint(&'static str),
     #[error("non-finite value in {0}")]
@@ -50,7 +57,10 @@ pub struct JointMap {
 impl JointMap {
     fn rebuild(&mut self, names: &[String]) -> Result<(), StateError> {
         for (j, want) in JOINT_NAMES.iter().enumerate() {
-            self.index[j] = names.iter().position(|n| n == want).ok_or(StateError::MissingJoint(want))?;
+            self.index[j] = names
+                .iter()
+                .position(|n| n == want)
+                .ok_or(StateError::MissingJoint(want))?;
         }
         self.names = names.to_vec();
         Ok(())
@@ -70,7 +80,11 @@ impl RobotState {
 
     /// Fill from a message; on error `self` may be partly written and must not be used.
     /// Allocation-free once the joint-name list has been seen.
-    pub fn update_from(&mut self, msg: &robot_state_t, map: &mut JointMap) -> Result<(), StateError> {
+    pub fn update_from(
+        &mut self,
+        msg: &robot_state_t,
+        map: &mut JointMap,
+    ) -> Result<(), StateError> {
         let n = msg.num_joints;
         if n < 0
             || msg.joint_name.len() != n as usize
@@ -91,8 +105,16 @@ impl RobotState {
         let quat = Quaternion::new(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z);
         let t = [p.translation.x, p.translation.y, p.translation.z];
         let tw = &msg.twist;
-        let lin = Vector3::new(tw.linear_velocity.x, tw.linear_velocity.y, tw.linear_velocity.z);
-        let ang = Vector3::new(tw.angular_velocity.x, tw.angular_velocity.y, tw.angular_velocity.z);
+        let lin = Vector3::new(
+            tw.linear_velocity.x,
+            tw.linear_velocity.y,
+            tw.linear_velocity.z,
+        );
+        let ang = Vector3::new(
+            tw.angular_velocity.x,
+            tw.angular_velocity.y,
+            tw.angular_velocity.z,
+        );
         if !(t.iter().all(|v| v.is_finite()) && quat.coords.iter().all(|v| v.is_finite())) {
             return Err(StateError::NonFinite("pose"));
         }
@@ -170,7 +192,7 @@ mod tests {
         m.pose.rotation.z = (0.5f64).sin(); // yaw 1 rad
         m.pose.translation.z = 0.9;
         m.twist.linear_velocity.x = 1.0; // world x
-        // names in reverse order, to exercise the mapping
+                                         // names in reverse order, to exercise the mapping
         m.num_joints = NUM_JOINTS as i16;
         m.joint_name = JOINT_NAMES.iter().rev().map(|s| s.to_string()).collect();
         m.joint_position = (0..NUM_JOINTS).map(|i| i as f32 * 0.01).collect();
@@ -203,15 +225,27 @@ mod tests {
         let mut map = JointMap::default();
         let mut m = message();
         m.joint_position[3] = f32::NAN;
-        assert_eq!(s.update_from(&m, &mut map), Err(StateError::NonFinite("joints")));
+        assert_eq!(
+            s.update_from(&m, &mut map),
+            Err(StateError::NonFinite("joints"))
+        );
         let mut m = message();
         m.joint_name[0] = "nope".into();
-        assert!(matches!(s.update_from(&m, &mut map), Err(StateError::MissingJoint(_))));
+        assert!(matches!(
+            s.update_from(&m, &mut map),
+            Err(StateError::MissingJoint(_))
+        ));
         let mut m = message();
         m.joint_velocity.pop();
-        assert!(matches!(s.update_from(&m, &mut map), Err(StateError::Lengths { .. })));
+        assert!(matches!(
+            s.update_from(&m, &mut map),
+            Err(StateError::Lengths { .. })
+        ));
         let mut m = message();
         m.pose.rotation.w = 2.0;
-        assert!(matches!(s.update_from(&m, &mut map), Err(StateError::BadQuaternion(_))));
+        assert!(matches!(
+            s.update_from(&m, &mut map),
+            Err(StateError::BadQuaternion(_))
+        ));
     }
 }

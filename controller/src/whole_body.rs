@@ -15,7 +15,9 @@ use model::atlas::{self, JOINT_NAMES, NUM_JOINTS};
 use model::frames::ReferenceFrame;
 use model::nalgebra::Matrix6xX;
 use model::{Data, Model};
-use nalgebra::{DMatrix, DVector, Isometry3, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3, Vector6};
+use nalgebra::{
+    DMatrix, DVector, Isometry3, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3, Vector6,
+};
 use serde::{Deserialize, Serialize};
 
 /// PD gains of the motion tasks and the joint-level feedback.
@@ -170,16 +172,21 @@ const TASK_PELVIS: usize = 2;
 const TASK_CHEST: usize = 3;
 
 fn frame(model: &Model, name: &str) -> Result<usize, WbcError> {
-    model.frame_id(name).ok_or(WbcError::InvalidInput("the model lacks a frame the controller needs"))
+    model.frame_id(name).ok_or(WbcError::InvalidInput(
+        "the model lacks a frame the controller needs",
+    ))
 }
 
 impl WholeBodyController {
     pub fn new(gains: WholeBodyGains, settings: WbcSettings) -> Result<Self, WbcError> {
-        let model = atlas::model().map_err(|_| WbcError::InvalidInput("the embedded Atlas model does not load"))?;
+        let model = atlas::model()
+            .map_err(|_| WbcError::InvalidInput("the embedded Atlas model does not load"))?;
         let nv = model.nv;
         let limits = atlas::joint_limits(&model);
         if limits.len() != NUM_JOINTS {
-            return Err(WbcError::InvalidInput("the Atlas model lacks some of the 30 joints"));
+            return Err(WbcError::InvalidInput(
+                "the Atlas model lacks some of the 30 joints",
+            ));
         }
         let qp_limits = JointLimits {
             q_min: DVector::from_iterator(NUM_JOINTS, limits.iter().map(|l| l.lower)),
@@ -209,7 +216,10 @@ impl WholeBodyController {
             MotionTask::new(TaskKind::PelvisOrientation, 3, nv, &settings),
             MotionTask::new(TaskKind::ChestOrientation, 3, nv, &settings),
         ];
-        let sole_frames = [frame(&model, atlas::Side::Left.sole_frame())?, frame(&model, atlas::Side::Right.sole_frame())?];
+        let sole_frames = [
+            frame(&model, atlas::Side::Left.sole_frame())?,
+            frame(&model, atlas::Side::Right.sole_frame())?,
+        ];
         let pelvis_frame = frame(&model, "pelvis")?;
         let chest_frame = frame(&model, "utorso")?;
         let data = Data::new(&model);
@@ -271,12 +281,24 @@ impl WholeBodyController {
     /// The model pass for this state: everything the QP and the walking layers need.
     pub fn update_kinematics(&mut self, state: &RobotState) -> Result<Kinematics, WbcError> {
         let (model, data) = (&self.model, &mut self.data);
-        model::compute_all_terms(model, data, &state.q, &state.v).map_err(|_| WbcError::InvalidInput("model pass failed"))?;
+        model::compute_all_terms(model, data, &state.q, &state.v)
+            .map_err(|_| WbcError::InvalidInput("model pass failed"))?;
         model::update_frame_placements(model, data);
-        let frames = [self.sole_frames[0], self.sole_frames[1], self.pelvis_frame, self.chest_frame];
+        let frames = [
+            self.sole_frames[0],
+            self.sole_frames[1],
+            self.pelvis_frame,
+            self.chest_frame,
+        ];
         for (k, &f) in frames.iter().enumerate() {
-            model::frame_jacobian(model, data, f, ReferenceFrame::LocalWorldAligned, &mut self.jac[k])
-                .map_err(|_| WbcError::InvalidInput("frame Jacobian failed"))?;
+            model::frame_jacobian(
+                model,
+                data,
+                f,
+                ReferenceFrame::LocalWorldAligned,
+                &mut self.jac[k],
+            )
+            .map_err(|_| WbcError::InvalidInput("frame Jacobian failed"))?;
             let a = model::frame_jdot_v(model, data, f, ReferenceFrame::LocalWorldAligned)
                 .map_err(|_| WbcError::InvalidInput("frame bias acceleration failed"))?;
             self.jdot_v[k] = a.to_vector();
@@ -302,14 +324,28 @@ impl WholeBodyController {
             sole_pose,
             sole_linear_velocity: lin,
             sole_angular_velocity: ang,
-            pelvis_rotation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(pelvis.rot)),
+            pelvis_rotation: UnitQuaternion::from_rotation_matrix(
+                &Rotation3::from_matrix_unchecked(pelvis.rot),
+            ),
         };
         self.kinematics = Some(k);
         Ok(k)
     }
 
-    fn orientation_task(&mut self, task: usize, jac: usize, yaw: f64, kp: f64, kd: f64, state: &RobotState) {
-        let frame = if jac == 2 { self.pelvis_frame } else { self.chest_frame };
+    fn orientation_task(
+        &mut self,
+        task: usize,
+        jac: usize,
+        yaw: f64,
+        kp: f64,
+        kd: f64,
+        state: &RobotState,
+    ) {
+        let frame = if jac == 2 {
+            self.pelvis_frame
+        } else {
+            self.chest_frame
+        };
         let r = self.data.o_m_f[frame].rot;
         let r_d = Rotation3::from_euler_angles(0.0, 0.0, yaw);
         let error = (r_d * Rotation3::from_matrix_unchecked(r).transpose()).scaled_axis();
@@ -340,7 +376,9 @@ impl WholeBodyController {
                 }
                 let m = self.data.o_m_f[self.sole_frames[side]];
                 let pos_err = sample.position - m.trans;
-                let rot_err = (sample.orientation.to_rotation_matrix() * Rotation3::from_matrix_unchecked(m.rot).transpose()).scaled_axis();
+                let rot_err = (sample.orientation.to_rotation_matrix()
+                    * Rotation3::from_matrix_unchecked(m.rot).transpose())
+                .scaled_axis();
                 for r in 0..3 {
                     task.desired[r] = sample.acceleration[r]
                         + g.swing_kp_linear * pos_err[r]
@@ -367,16 +405,25 @@ impl WholeBodyController {
     }
 
     /// Solve this tick's QP and turn it into joint torques. Needs `update_kinematics` first.
-    pub fn solve(&mut self, state: &RobotState, desired: &WholeBodyDesired) -> Result<&WholeBodyOutput, WbcError> {
-        let kin = self.kinematics.ok_or(WbcError::InvalidInput("solve before update_kinematics"))?;
+    pub fn solve(
+        &mut self,
+        state: &RobotState,
+        desired: &WholeBodyDesired,
+    ) -> Result<&WholeBodyOutput, WbcError> {
+        let kin = self
+            .kinematics
+            .ok_or(WbcError::InvalidInput("solve before update_kinematics"))?;
         let g_acc = 9.81;
         let m = kin.mass;
         // Centroidal quantities.
         self.input.centroidal_matrix.copy_from(&self.data.ag);
         self.input.centroidal_bias = self.data.dag_v;
         self.input.com_world = kin.com;
-        let hz = m * (self.gains.height_kp * (desired.com_height - kin.com.z) - self.gains.height_kd * kin.com_velocity.z);
-        self.input.momentum_rate_linear_desired = Vector3::new(desired.momentum_rate_xy.x, desired.momentum_rate_xy.y, hz);
+        let hz = m
+            * (self.gains.height_kp * (desired.com_height - kin.com.z)
+                - self.gains.height_kd * kin.com_velocity.z);
+        self.input.momentum_rate_linear_desired =
+            Vector3::new(desired.momentum_rate_xy.x, desired.momentum_rate_xy.y, hz);
         self.input.momentum_weight = desired.momentum_weight;
         self.input.gravity_wrench = Vector6::new(0.0, 0.0, -m * g_acc, 0.0, 0.0, 0.0);
         self.input.external_wrench = Vector6::zeros();
@@ -384,7 +431,12 @@ impl WholeBodyController {
         for side in 0..2 {
             self.foot_task(side, desired, state);
         }
-        let (pkp, pkd, ckp, ckd) = (self.gains.pelvis_kp, self.gains.pelvis_kd, self.gains.chest_kp, self.gains.chest_kd);
+        let (pkp, pkd, ckp, ckd) = (
+            self.gains.pelvis_kp,
+            self.gains.pelvis_kd,
+            self.gains.chest_kp,
+            self.gains.chest_kd,
+        );
         self.orientation_task(TASK_PELVIS, 2, desired.yaw, pkp, pkd, state);
         self.orientation_task(TASK_CHEST, 3, desired.yaw, ckp, ckd, state);
         // Posture of the arms and neck.
@@ -393,8 +445,9 @@ impl WholeBodyController {
             let i = 6 + j;
             if self.posture_mask[j] {
                 self.input.posture_weight[i] = w_posture;
-                self.input.posture_desired[i] =
-                    self.gains.posture_kp * (self.posture[j] - state.q[7 + j]) - self.gains.posture_kd * state.v[i];
+                self.input.posture_desired[i] = self.gains.posture_kp
+                    * (self.posture[j] - state.q[7 + j])
+                    - self.gains.posture_kd * state.v[i];
             } else {
                 self.input.posture_weight[i] = 0.0;
                 self.input.posture_desired[i] = 0.0;
@@ -412,7 +465,8 @@ impl WholeBodyController {
                 sole_position_world: pose.translation.vector,
                 sole_rotation_world: *pose.rotation.to_rotation_matrix().matrix(),
                 num_points: 4,
-                cop_desired_sole: desired.cop_desired_sole[side].filter(|_| desired.in_contact[side]),
+                cop_desired_sole: desired.cop_desired_sole[side]
+                    .filter(|_| desired.in_contact[side]),
                 ..FootContact::default()
             };
             for (p, c) in desired.contact_points_sole[side].iter().enumerate() {
@@ -429,14 +483,33 @@ impl WholeBodyController {
         let mut wrench = [[0.0; 6]; 2];
         for side in 0..2 {
             let w = &sol.feet[side];
-            wrench[side] = [w.force_world.x, w.force_world.y, w.force_world.z, w.torque_world.x, w.torque_world.y, w.torque_world.z];
+            wrench[side] = [
+                w.force_world.x,
+                w.force_world.y,
+                w.force_world.z,
+                w.torque_world.x,
+                w.torque_world.y,
+                w.torque_world.z,
+            ];
             self.jac_dyn[side].copy_from(&self.jac[side]);
         }
         let contacts = [
-            ContactForce { jacobian: &self.jac_dyn[0], force: &wrench[0] },
-            ContactForce { jacobian: &self.jac_dyn[1], force: &wrench[1] },
+            ContactForce {
+                jacobian: &self.jac_dyn[0],
+                force: &wrench[0],
+            },
+            ContactForce {
+                jacobian: &self.jac_dyn[1],
+                force: &wrench[1],
+            },
         ];
-        inverse_dynamics(&self.data.mass_matrix, &self.data.nle, &sol.qp.vdot, &contacts, &mut self.tau)?;
+        inverse_dynamics(
+            &self.data.mass_matrix,
+            &self.data.nle,
+            &sol.qp.vdot,
+            &contacts,
+            &mut self.tau,
+        )?;
         let out = &mut self.output;
         out.base_residual = self.tau.rows(0, 6).norm();
         let leak = self.gains.velocity_integration_leak;
@@ -447,7 +520,9 @@ impl WholeBodyController {
                 out.saturated |= 1 << j;
             }
             if !t.is_finite() {
-                return Err(WbcError::InvalidInput("inverse dynamics gave a non-finite torque"));
+                return Err(WbcError::InvalidInput(
+                    "inverse dynamics gave a non-finite torque",
+                ));
             }
             out.tau_joints[j] = t.clamp(-self.effort_limit[j], self.effort_limit[j]);
             out.vdot_joints[j] = sol.qp.vdot[6 + j];
@@ -477,7 +552,10 @@ impl WholeBodyController {
             z_ground /= fz_sum;
             // The line of action through the CoM (CMP definition): x_cmp = x_com − F_xy (z_com − z)/F_z.
             let h = kin.com.z - z_ground;
-            out.cmp_qp = Vector2::new(kin.com.x - force.x * h / force.z, kin.com.y - force.y * h / force.z);
+            out.cmp_qp = Vector2::new(
+                kin.com.x - force.x * h / force.z,
+                kin.com.y - force.y * h / force.z,
+            );
         }
         out.qp_iterations = sol.qp.iterations;
         out.qp_solve_us = sol.qp.total_time_s * 1e6;

@@ -296,7 +296,11 @@ impl PlannerNode {
 
     /// Answers one FOOTSTEP_PLAN_REQUEST. Never panics: malformed input and
     /// even an internal failure give a plan with a failure status and reason.
+    /// The plan carries the request's `utime` (the operator's sim time), so the
+    /// controller judges its age on the robot's clock; `utime` is the fallback for
+    /// requests too broken to read.
     pub fn on_request(&mut self, bytes: &[u8], utime: i64) -> footstep_plan_t {
+        let utime = footstep_plan_request_t::decode(bytes).map_or(utime, |r| r.utime);
         self.counters.requests += 1;
         let plan_id = self.next_plan_id;
         self.next_plan_id += 1;

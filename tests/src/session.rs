@@ -8,7 +8,8 @@ use crossbeam_channel::Receiver;
 use lcm::{Delivery, Lcm, Received};
 use lcmtypes::bot_core::position_3d_t;
 use lcmtypes::foothold::{
-    controller_status_t, foothold_t, footstep_plan_t, footstep_t, plan_control_t, sim_command_t, sim_truth_t,
+    controller_status_t, foothold_t, footstep_plan_t, footstep_t, plan_control_t, sim_command_t,
+    sim_truth_t,
 };
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector2, Vector3};
 use std::time::{Duration, Instant};
@@ -44,7 +45,12 @@ pub fn pose_to_msg(p: &Isometry3<f64>) -> position_3d_t {
 pub fn pose_from_msg(p: &position_3d_t) -> Isometry3<f64> {
     Isometry3::from_parts(
         Translation3::new(p.translation.x, p.translation.y, p.translation.z),
-        UnitQuaternion::from_quaternion(Quaternion::new(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z)),
+        UnitQuaternion::from_quaternion(Quaternion::new(
+            p.rotation.w,
+            p.rotation.x,
+            p.rotation.y,
+            p.rotation.z,
+        )),
     )
 }
 
@@ -53,7 +59,8 @@ pub fn yaw(p: &Isometry3<f64>) -> f64 {
 }
 
 pub fn angle_diff(a: f64, b: f64) -> f64 {
-    ((a - b + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI).abs()
+    ((a - b + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI)
+        .abs()
 }
 
 /// A planar footstep relative to a frame: side (0 left, 1 right), x, y, yaw.
@@ -68,18 +75,35 @@ pub struct StepSpec {
 impl Session {
     /// Start sim (with `sim_args`), estimator and controller on a fresh URL.
     pub fn start(scenario: &str, max_time: f64, sim_args: &[&str]) -> Result<Self> {
+        Self::start_with(scenario, max_time, sim_args, false)
+    }
+
+    /// As `start`, and the planner too when `with_planner`.
+    pub fn start_with(
+        scenario: &str,
+        max_time: f64,
+        sim_args: &[&str],
+        with_planner: bool,
+    ) -> Result<Self> {
         let url = private_lcm_url()?;
         let mut lcm = Lcm::new(Some(&url)).with_context(|| format!("opening {url}"))?;
-        let (_t, truth_rx) = lcm.subscribe_channel::<sim_truth_t>("SIM_TRUTH", Delivery::Queue(1 << 16))?;
-        let (_s, status_rx) = lcm.subscribe_channel::<controller_status_t>("CONTROLLER_STATUS", Delivery::Queue(1 << 16))?;
+        let (_t, truth_rx) =
+            lcm.subscribe_channel::<sim_truth_t>("SIM_TRUTH", Delivery::Queue(1 << 16))?;
+        let (_s, status_rx) = lcm.subscribe_channel::<controller_status_t>(
+            "CONTROLLER_STATUS",
+            Delivery::Queue(1 << 16),
+        )?;
         let max = format!("{max_time}");
         let mut args = vec!["--scenario", scenario, "--max-time", &max];
         args.extend_from_slice(sim_args);
-        let procs = vec![
+        let mut procs = vec![
             ProcessGuard::spawn("estimator", &[], &url)?,
             ProcessGuard::spawn("controller", &[], &url)?,
-            ProcessGuard::spawn("sim", &args, &url)?,
         ];
+        if with_planner {
+            procs.push(ProcessGuard::spawn("planner", &[], &url)?);
+        }
+        procs.push(ProcessGuard::spawn("sim", &args, &url)?);
         Ok(Self {
             url,
             _procs: procs,
@@ -118,13 +142,41 @@ impl Session {
         Ok(())
     }
 
+    /// Run the operator CLI (`foothold ARGS`) against this session; its stdout on success.
+    pub fn operator(&self, args: &[&str]) -> Result<String> {
+        let out = std::process::Command::new(crate::bin_path("foothold")?)
+            .args(args)
+            .env("LCM_DEFAULT_URL", &self.url)
+            .output()
+            .context("running foothold")?;
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        if !out.status.success() {
+            bail!(
+                "foothold {:?} failed ({}): {}{}",
+                args,
+                out.status,
+                stdout,
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        Ok(stdout)
+    }
+
     /// Run until sim time `t`, calling `each` after every pump. Fails on a wall timeout.
-    pub fn run_until(&mut self, t: f64, mut each: impl FnMut(&mut Session) -> Result<()>) -> Result<()> {
+    pub fn run_until(
+        &mut self,
+        t: f64,
+        mut each: impl FnMut(&mut Session) -> Result<()>,
+    ) -> Result<()> {
         let wall_limit = Duration::from_secs_f64(60.0 + 15.0 * t);
         let start = Instant::now();
         while self.time() < t {
             if start.elapsed() > wall_limit {
-                bail!("sim time {:.3} s after {:?} of wall time; the session stalled", self.time(), start.elapsed());
+                bail!(
+                    "sim time {:.3} s after {:?} of wall time; the session stalled",
+                    self.time(),
+                    start.elapsed()
+                );
             }
             self.pump(Duration::from_millis(5))?;
             each(self)?;
@@ -137,7 +189,11 @@ impl Session {
         self.run_until(t_settle, |_| Ok(()))?;
         match &self.status {
             Some(s) if s.state_name == "standing" => Ok(s.clone()),
-            Some(s) => bail!("controller is `{}`, not standing, at t = {:.2}", s.state_name, self.time()),
+            Some(s) => bail!(
+                "controller is `{}`, not standing, at t = {:.2}",
+                s.state_name,
+                self.time()
+            ),
             None => bail!("no CONTROLLER_STATUS by t = {:.2}", self.time()),
         }
     }
@@ -148,7 +204,10 @@ impl Session {
     }
 
     pub fn stop_walking(&self) -> Result<()> {
-        let msg = plan_control_t { command: plan_control_t::STOP, ..Default::default() };
+        let msg = plan_control_t {
+            command: plan_control_t::STOP,
+            ..Default::default()
+        };
         self.lcm.publish("STOP_WALKING", &msg)?;
         Ok(())
     }
@@ -170,7 +229,10 @@ impl Session {
     /// The true sole poses [left, right].
     pub fn true_feet(&self) -> Result<[Isometry3<f64>; 2]> {
         let t = self.truth.as_ref().context("no SIM_TRUTH received")?;
-        Ok([pose_from_msg(&t.feet[0].sole_pose), pose_from_msg(&t.feet[1].sole_pose)])
+        Ok([
+            pose_from_msg(&t.feet[0].sole_pose),
+            pose_from_msg(&t.feet[1].sole_pose),
+        ])
     }
 }
 
@@ -180,17 +242,28 @@ pub fn mid_feet(status: &controller_status_t) -> Isometry3<f64> {
     let r = pose_from_msg(&status.feet[1].sole_pose);
     let c = (l.translation.vector + r.translation.vector) / 2.0;
     let y = (yaw(&l) + yaw(&r)) / 2.0;
-    Isometry3::from_parts(Translation3::new(c.x, c.y, c.z), UnitQuaternion::from_euler_angles(0.0, 0.0, y))
+    Isometry3::from_parts(
+        Translation3::new(c.x, c.y, c.z),
+        UnitQuaternion::from_euler_angles(0.0, 0.0, y),
+    )
 }
 
 /// A plan of `steps` given in the mid-feet frame of `status`, starting from its feet.
-pub fn plan_in_mid_feet(status: &controller_status_t, steps: &[StepSpec], swing: f64, transfer: f64) -> footstep_plan_t {
+pub fn plan_in_mid_feet(
+    status: &controller_status_t,
+    steps: &[StepSpec],
+    swing: f64,
+    transfer: f64,
+) -> footstep_plan_t {
     let frame = mid_feet(status);
     let steps: Vec<footstep_t> = steps
         .iter()
         .enumerate()
         .map(|(i, s)| {
-            let local = Isometry3::from_parts(Translation3::new(s.x, s.y, 0.0), UnitQuaternion::from_euler_angles(0.0, 0.0, s.yaw));
+            let local = Isometry3::from_parts(
+                Translation3::new(s.x, s.y, 0.0),
+                UnitQuaternion::from_euler_angles(0.0, 0.0, s.yaw),
+            );
             let mut world = frame * local;
             world.translation.vector.z = frame.translation.z;
             footstep_t {
@@ -200,7 +273,11 @@ pub fn plan_in_mid_feet(status: &controller_status_t, steps: &[StepSpec], swing:
                 swing_time: swing,
                 transfer_time: transfer,
                 swing_height: 0.08,
-                expected_foothold: foothold_t { kind: foothold_t::KIND_FULL, confidence: 1.0, ..Default::default() },
+                expected_foothold: foothold_t {
+                    kind: foothold_t::KIND_FULL,
+                    confidence: 1.0,
+                    ..Default::default()
+                },
                 explore: false,
                 feasible: true,
                 reason: String::new(),
@@ -213,7 +290,10 @@ pub fn plan_in_mid_feet(status: &controller_status_t, steps: &[StepSpec], swing:
         request_id: 0,
         status: footstep_plan_t::STATUS_OK,
         reason: String::new(),
-        start_feet: [status.feet[0].sole_pose.clone(), status.feet[1].sole_pose.clone()],
+        start_feet: [
+            status.feet[0].sole_pose.clone(),
+            status.feet[1].sole_pose.clone(),
+        ],
         num_steps: steps.len() as i32,
         steps,
         planning_time: 0.0,
@@ -223,7 +303,10 @@ pub fn plan_in_mid_feet(status: &controller_status_t, steps: &[StepSpec], swing:
 
 /// Where the plan leaves each foot [left, right] (the start pose if it never steps).
 pub fn final_stance(plan: &footstep_plan_t) -> [Isometry3<f64>; 2] {
-    let mut feet = [pose_from_msg(&plan.start_feet[0]), pose_from_msg(&plan.start_feet[1])];
+    let mut feet = [
+        pose_from_msg(&plan.start_feet[0]),
+        pose_from_msg(&plan.start_feet[1]),
+    ];
     for s in &plan.steps {
         feet[s.side as usize] = pose_from_msg(&s.sole_pose);
     }

@@ -11,20 +11,56 @@ const YAW_TOL_DEG: f64 = 5.0;
 const HALF_WIDTH: f64 = 0.12;
 
 fn check_final(session: &Session, want: &[nalgebra::Isometry3<f64>; 2], what: &str) -> Result<()> {
-    ensure!(!session.fell, "{what}: the robot fell (min pelvis height {:.3} m)", session.min_pelvis_z);
-    ensure!(session.min_pelvis_z > 0.7, "{what}: pelvis dropped to {:.3} m", session.min_pelvis_z);
+    ensure!(
+        !session.fell,
+        "{what}: the robot fell (min pelvis height {:.3} m)",
+        session.min_pelvis_z
+    );
+    ensure!(
+        session.min_pelvis_z > 0.7,
+        "{what}: pelvis dropped to {:.3} m",
+        session.min_pelvis_z
+    );
     let (pos, yaw) = stance_error(&session.true_feet()?, want);
-    eprintln!("{what}: final stance error {:.1} mm, {:.2} deg; min pelvis z {:.3} m", pos * 1e3, yaw.to_degrees(), session.min_pelvis_z);
-    ensure!(pos < POS_TOL, "{what}: final stance {:.1} mm from the plan", pos * 1e3);
-    ensure!(yaw.to_degrees() < YAW_TOL_DEG, "{what}: final stance {:.2} deg from the plan", yaw.to_degrees());
+    eprintln!(
+        "{what}: final stance error {:.1} mm, {:.2} deg; min pelvis z {:.3} m",
+        pos * 1e3,
+        yaw.to_degrees(),
+        session.min_pelvis_z
+    );
+    ensure!(
+        pos < POS_TOL,
+        "{what}: final stance {:.1} mm from the plan",
+        pos * 1e3
+    );
+    ensure!(
+        yaw.to_degrees() < YAW_TOL_DEG,
+        "{what}: final stance {:.2} deg from the plan",
+        yaw.to_degrees()
+    );
     let s = session.status.as_ref().expect("status seen");
-    ensure!(s.state_name == "standing", "{what}: controller ended `{}`", s.state_name);
-    ensure!(s.qp_failures == 0 && s.safe_mode_entries == 0, "{what}: {} QP failures, {} safe-mode entries", s.qp_failures, s.safe_mode_entries);
+    ensure!(
+        s.state_name == "standing",
+        "{what}: controller ended `{}`",
+        s.state_name
+    );
+    ensure!(
+        s.qp_failures == 0 && s.safe_mode_entries == 0,
+        "{what}: {} QP failures, {} safe-mode entries",
+        s.qp_failures,
+        s.safe_mode_entries
+    );
     Ok(())
 }
 
 /// Walk `steps` (mid-feet frame) and stand; then check the stance against the plan.
-fn walk(what: &str, steps: &[StepSpec], swing: f64, transfer: f64, settle_after: f64) -> Result<()> {
+fn walk(
+    what: &str,
+    steps: &[StepSpec],
+    swing: f64,
+    transfer: f64,
+    settle_after: f64,
+) -> Result<()> {
     let duration: f64 = 1.0 + steps.len() as f64 * (swing + transfer) + settle_after;
     let mut s = Session::start("flat", duration + 1.0, &[])?;
     let status = s.wait_standing(1.0)?;
@@ -33,7 +69,11 @@ fn walk(what: &str, steps: &[StepSpec], swing: f64, transfer: f64, settle_after:
     s.publish_plan(&plan)?;
     s.run_until(duration, |_| Ok(()))?;
     let st = s.status.as_ref().expect("status");
-    ensure!(st.plans_accepted == 1, "{what}: plan not accepted: {}", st.last_plan_rejection);
+    ensure!(
+        st.plans_accepted == 1,
+        "{what}: plan not accepted: {}",
+        st.last_plan_rejection
+    );
     check_final(&s, &want, what)
 }
 
@@ -47,7 +87,11 @@ fn stands_for_20_seconds() -> Result<()> {
     let p = &s.truth.as_ref().unwrap().pelvis_pose.translation;
     let drift = ((p.x - pelvis0.x).powi(2) + (p.y - pelvis0.y).powi(2)).sqrt();
     eprintln!("stand: pelvis drift {:.1} mm over 20 s", drift * 1e3);
-    ensure!(drift < 0.02, "pelvis drifted {:.1} mm while standing", drift * 1e3);
+    ensure!(
+        drift < 0.02,
+        "pelvis drifted {:.1} mm while standing",
+        drift * 1e3
+    );
     check_final(&s, &want, "stand 20 s")
 }
 
@@ -57,7 +101,12 @@ fn walks_ten_steps_forward() -> Result<()> {
     let steps: Vec<StepSpec> = (0..10)
         .map(|i| {
             let side = (i % 2) as i8;
-            StepSpec { side, x: 0.3 * (i + 1) as f64, y: if side == 0 { HALF_WIDTH } else { -HALF_WIDTH }, yaw: 0.0 }
+            StepSpec {
+                side,
+                x: 0.3 * (i + 1) as f64,
+                y: if side == 0 { HALF_WIDTH } else { -HALF_WIDTH },
+                yaw: 0.0,
+            }
         })
         .collect();
     walk("10 steps forward", &steps, 0.6, 0.25, 2.0)
@@ -73,7 +122,12 @@ fn turns_90_degrees_in_place() -> Result<()> {
             let side = (i % 2) as i8;
             let a = deg.to_radians();
             let off = if side == 0 { HALF_WIDTH } else { -HALF_WIDTH };
-            StepSpec { side, x: -off * a.sin(), y: off * a.cos(), yaw: a }
+            StepSpec {
+                side,
+                x: -off * a.sin(),
+                y: off * a.cos(),
+                yaw: a,
+            }
         })
         .collect();
     walk("turn 90 deg", &steps, 0.6, 0.25, 2.0)
@@ -89,7 +143,12 @@ fn walks_one_metre_sideways() -> Result<()> {
         .map(|i| {
             let side = (i % 2) as i8;
             let shift = 0.2 * (i / 2 + 1) as f64;
-            StepSpec { side, x: 0.0, y: shift + if side == 0 { HALF_WIDTH } else { -HALF_WIDTH }, yaw: 0.0 }
+            StepSpec {
+                side,
+                x: 0.0,
+                y: shift + if side == 0 { HALF_WIDTH } else { -HALF_WIDTH },
+                yaw: 0.0,
+            }
         })
         .collect();
     walk("1 m sideways", &steps, 0.6, 0.25, 2.0)
@@ -110,6 +169,10 @@ fn recovers_from_a_lateral_push_while_standing() -> Result<()> {
         Ok(())
     })?;
     eprintln!("push: pelvis moved up to {:.1} mm sideways", max_dy * 1e3);
-    ensure!(max_dy > 0.005, "the push did not move the robot ({:.1} mm): was it applied?", max_dy * 1e3);
+    ensure!(
+        max_dy > 0.005,
+        "the push did not move the robot ({:.1} mm): was it applied?",
+        max_dy * 1e3
+    );
     check_final(&s, &want, "200 N lateral push")
 }

@@ -45,7 +45,8 @@ fn main() -> Result<()> {
     let args = Args::parse();
     let settings: ControllerSettings = match &args.config {
         Some(path) => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
             toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
         }
         None => ControllerSettings::default(),
@@ -69,7 +70,10 @@ fn main() -> Result<()> {
     };
     run(&mut core, io, &stop)?;
     if stop.load(Ordering::Relaxed) {
-        eprintln!("controller: stopped by signal after {} ticks", core.counters.ticks);
+        eprintln!(
+            "controller: stopped by signal after {} ticks",
+            core.counters.ticks
+        );
     }
     Ok(())
 }
