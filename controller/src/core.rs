@@ -5,6 +5,9 @@
 //! never reaches the robot: the last good command is held for a few ticks, then the
 //! controller drops to safe damping (DESIGN §4).
 
+// Per-foot loops index several parallel [left, right] arrays at once.
+#![allow(clippy::needless_range_loop)]
+
 use crate::balance::cmp_law::{CmpLaw, CmpLawInput, CmpLawSettings};
 use crate::foothold::{FootMeasurement, FootholdEstimator, FootholdEstimatorSettings};
 use crate::polygon::ConvexPolygon;

@@ -1,6 +1,9 @@
 //! Conversions between the controller's types and its LCM messages: committed plans in,
 //! joint commands and status out. Pure functions, so the io loop stays thin.
 
+// Per-foot loops index several parallel [left, right] arrays at once.
+#![allow(clippy::needless_range_loop)]
+
 use crate::core::{ControllerCore, JointCommand, Mode};
 use crate::foothold::ExplorationPhase;
 use crate::polygon::ConvexPolygon;

@@ -186,8 +186,10 @@ mod tests {
     use super::*;
 
     fn message() -> robot_state_t {
-        let mut m = robot_state_t::default();
-        m.utime = 1_500_000;
+        let mut m = robot_state_t {
+            utime: 1_500_000,
+            ..Default::default()
+        };
         m.pose.rotation.w = (0.5f64).cos();
         m.pose.rotation.z = (0.5f64).sin(); // yaw 1 rad
         m.pose.translation.z = 0.9;

@@ -4,6 +4,9 @@
 //!
 //! The model and every workspace are set up once in `new`; a tick allocates nothing.
 
+// Per-foot loops index several parallel [left, right] arrays at once.
+#![allow(clippy::needless_range_loop)]
+
 use crate::robot_state::RobotState;
 use crate::walking::{Side, SwingSample};
 use crate::wbc::inverse_dynamics::ContactForce;

@@ -13,7 +13,13 @@ use lcmtypes::Message;
 use serde_json::Value;
 
 const URL: &str = "udpm://239.255.76.67:17810?ttl=0";
-const REFERENCE: &str = "/work/shared/reference/lcm";
+/// The reference LCM vectors: `$FOOTHOLD_REFERENCE/lcm`, else `<workspace>/../shared/reference/lcm`.
+fn reference_dir() -> String {
+    match std::env::var("FOOTHOLD_REFERENCE") {
+        Ok(dir) => format!("{dir}/lcm"),
+        Err(_) => format!("{}/../../shared/reference/lcm", env!("CARGO_MANIFEST_DIR")),
+    }
+}
 
 fn hex(s: &str) -> Vec<u8> {
     (0..s.len())
@@ -24,8 +30,9 @@ fn hex(s: &str) -> Vec<u8> {
 
 /// The official encoding of probe.sample_t from the reference vectors.
 fn sample_t_bytes() -> Vec<u8> {
-    let text = std::fs::read_to_string(format!("{REFERENCE}/vectors.json"))
-        .expect("reference vectors in /work/shared/reference/lcm");
+    let dir = reference_dir();
+    let text = std::fs::read_to_string(format!("{dir}/vectors.json"))
+        .unwrap_or_else(|e| panic!("reference vectors in {dir}: {e} (set FOOTHOLD_REFERENCE)"));
     let v: Value = serde_json::from_str(&text).unwrap();
     let vec = v["vectors"]
         .as_array()
@@ -91,7 +98,7 @@ fn once_json_reports_channels_types_and_rates() {
             "--duration",
             "3",
         ])
-        .args(["--lcm-path", REFERENCE])
+        .args(["--lcm-path", &reference_dir()])
         .output()
         .expect("foothold runs");
     stop.store(true, Ordering::Relaxed);

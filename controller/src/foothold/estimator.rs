@@ -363,7 +363,7 @@ mod tests {
             let cop = Vector2::new(cop_desired.x.clamp(-0.09, 0.17), ridge_y + wobble);
             // the foot rolls about the ridge towards the desired CoP side
             let roll = if (cop_desired.y - ridge_y).abs() > 0.004 {
-                (cop_desired.y - ridge_y).signum() * -1.0
+                -(cop_desired.y - ridge_y).signum()
             } else {
                 0.0
             };

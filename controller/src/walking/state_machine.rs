@@ -5,6 +5,9 @@
 //! CMP path over the next few footholds (constant CMP on the stance foothold in single
 //! support, a straight move between feet in transfer), ending at rest between the feet.
 
+// Per-foot loops index several parallel [left, right] arrays at once.
+#![allow(clippy::needless_range_loop)]
+
 use super::footstep::{Footstep, Side};
 use super::swing::{SwingSample, SwingTrajectory};
 use crate::balance::icp_plan::{CmpSegment, IcpPlan, IcpReference, MAX_SEGMENTS};
