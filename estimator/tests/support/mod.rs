@@ -6,38 +6,7 @@
 use estimator::{ImuSample, LegKinematics, SoleKinematics, Wrench, NUM_JOINTS};
 use nalgebra::{Isometry3, Matrix6, Translation3, UnitQuaternion, Vector3};
 
-pub const JOINT_NAMES: [&str; NUM_JOINTS] = [
-    "back_bkz",
-    "back_bky",
-    "back_bkx",
-    "l_arm_shz",
-    "l_arm_shx",
-    "l_arm_ely",
-    "l_arm_elx",
-    "l_arm_wry",
-    "l_arm_wrx",
-    "l_arm_wry2",
-    "neck_ry",
-    "r_arm_shz",
-    "r_arm_shx",
-    "r_arm_ely",
-    "r_arm_elx",
-    "r_arm_wry",
-    "r_arm_wrx",
-    "r_arm_wry2",
-    "l_leg_hpz",
-    "l_leg_hpx",
-    "l_leg_hpy",
-    "l_leg_kny",
-    "l_leg_aky",
-    "l_leg_akx",
-    "r_leg_hpz",
-    "r_leg_hpx",
-    "r_leg_hpy",
-    "r_leg_kny",
-    "r_leg_aky",
-    "r_leg_akx",
-];
+pub use model::atlas::JOINT_NAMES;
 
 pub fn joint_names() -> [String; NUM_JOINTS] {
     JOINT_NAMES.map(String::from)
