@@ -171,6 +171,8 @@ pub struct ControllerCore {
     last_time: f64,
     /// Usable ankle torques [pitch (aky), roll (akx)] after the safety margin [N m].
     ankle_limits: [f64; 2],
+    /// FOOTHOLD_DEBUG set: print the joints whose torques saturate.
+    debug_saturation: bool,
 }
 
 /// The part of `foothold` (sole frame, origin under the ankle) where a CoP carrying `fz`
@@ -252,6 +254,7 @@ impl ControllerCore {
             plan_id: 0,
             last_time: f64::NAN,
             ankle_limits,
+            debug_saturation: std::env::var_os("FOOTHOLD_DEBUG").is_some(),
             settings,
         })
     }
@@ -501,7 +504,7 @@ impl ControllerCore {
             yaw: self.yaw,
         };
         let wb = self.whole_body.solve(state, &desired)?;
-        if wb.saturated != 0 && std::env::var_os("FOOTHOLD_DEBUG").is_some() {
+        if wb.saturated != 0 && self.debug_saturation {
             let names: Vec<&str> = (0..NUM_JOINTS)
                 .filter(|j| wb.saturated & (1 << j) != 0)
                 .map(|j| model::atlas::JOINT_NAMES[j])

@@ -234,7 +234,9 @@ pub fn fill_status(
     let (state, name) = state_code(core);
     msg.utime = utime;
     msg.state = state;
-    msg.state_name = name.to_string();
+    // Reuse the strings' buffers: this runs every tick.
+    msg.state_name.clear();
+    msg.state_name.push_str(name);
     msg.plan_id = core.plan_id();
     let (step_index, num_steps) = match core.walking() {
         Some(w) => match w.phase() {
@@ -247,7 +249,9 @@ pub fn fill_status(
     };
     msg.step_index = step_index;
     msg.num_steps = num_steps;
-    msg.last_plan_rejection = core.last_rejection.clone();
+    if msg.last_plan_rejection != core.last_rejection {
+        msg.last_plan_rejection.clone_from(&core.last_rejection);
+    }
     msg.icp = v2(r.icp);
     msg.icp_desired = v2(r.icp_desired);
     msg.cmp_desired = v2(r.cmp_desired);

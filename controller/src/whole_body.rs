@@ -364,8 +364,8 @@ impl WholeBodyController {
     }
 
     fn foot_task(&mut self, side: usize, desired: &WholeBodyDesired, state: &RobotState) {
-        let settings = self.qp.settings().clone();
-        let g = self.gains.clone();
+        let settings = self.qp.settings();
+        let g = &self.gains;
         let v = &self.jac[side] * &state.v;
         let task = &mut self.input.tasks[TASK_FOOT[side]];
         task.jacobian.copy_from(&self.jac[side]);
@@ -375,7 +375,7 @@ impl WholeBodyController {
             Some((_, sample)) => {
                 if task.kind != TaskKind::SwingFoot {
                     task.kind = TaskKind::SwingFoot;
-                    task.reset_weight(&settings);
+                    task.reset_weight(settings);
                 }
                 let m = self.data.o_m_f[self.sole_frames[side]];
                 let pos_err = sample.position - m.trans;
@@ -396,7 +396,7 @@ impl WholeBodyController {
             None => {
                 if task.kind != TaskKind::SupportFoot {
                     task.kind = TaskKind::SupportFoot;
-                    task.reset_weight(&settings);
+                    task.reset_weight(settings);
                 }
                 // A support foot holds still: zero acceleration, damping any slip.
                 for r in 0..6 {
