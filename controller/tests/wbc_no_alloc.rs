@@ -8,8 +8,7 @@
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::cell::Cell;
 
 use common::{atlas_samples, input_from, wide_limits, ReferenceQp};
 use controller::wbc::{
@@ -21,26 +20,31 @@ use nalgebra::{Vector2, Vector3};
 const CLARABEL_ALLOCATIONS_PER_SOLVE: usize = 1;
 
 struct Counting;
-static COUNTING: AtomicBool = AtomicBool::new(false);
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-/// Tests run in parallel threads; each holds this for its whole body so no other test's
-/// allocations are counted.
-static SERIAL: Mutex<()> = Mutex::new(());
+
+// Counted per thread: the test harness and other tests allocate on their own threads
+// at any moment (result printing, parallel tests), and those are not ours to count.
+// Const-initialised thread-locals need no allocation of their own.
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count_one() {
+    if COUNTING.with(Cell::get) {
+        ALLOCATIONS.with(|n| n.set(n.get() + 1));
+    }
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
+        count_one();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
+        count_one();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -49,16 +53,15 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn allocations_in(f: impl FnOnce()) -> usize {
-    ALLOCATIONS.store(0, Ordering::SeqCst);
-    COUNTING.store(true, Ordering::SeqCst);
+    ALLOCATIONS.with(|n| n.set(0));
+    COUNTING.with(|c| c.set(true));
     f();
-    COUNTING.store(false, Ordering::SeqCst);
-    ALLOCATIONS.load(Ordering::SeqCst)
+    COUNTING.with(|c| c.set(false));
+    ALLOCATIONS.with(Cell::get)
 }
 
 #[test]
 fn reused_and_reduced_paths_allocate_only_inside_clarabel_solve() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let r = ReferenceQp::load();
     let qp = r.structured();
     let mut reused = ReusedSolve::new(QpSolverSettings::default());
@@ -83,7 +86,6 @@ fn reused_and_reduced_paths_allocate_only_inside_clarabel_solve() {
 
 #[test]
 fn a_whole_tick_from_input_to_contact_wrenches_allocates_only_inside_clarabel_solve() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let sample = &atlas_samples()[0];
     let mut input = input_from(sample, Vector3::new(5.0, 0.0, 0.0));
     input.feet[0].cop_desired_sole = Some(Vector2::new(0.02, 0.0));
