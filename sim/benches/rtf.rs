@@ -3,7 +3,8 @@
 //! solver iterations.
 //!
 //! 1. in-process: `Sim::step` under a joint PD hold (physics, sensors, truth);
-//! 2. the `sim` process in lockstep with `sim-pd-hold` over LCM;
+//! 2. the `sim` process in lockstep with `sim-pd-hold` over LCM, blocking on the
+//!    socket, and busy-polling it (`--spin-us`, how a dedicated-core sim runs);
 //! 3. PyBullet: `stepSimulation` under a PD computed in Python.
 //!
 //! Run: `cargo bench -p sim --bench rtf` (needs the project venv with
@@ -17,6 +18,8 @@ use sim::pd_hold::{start_posture, PdGains, PdHold};
 use sim::step::{Actuation, Sim, SimSettings};
 
 const TICKS: usize = 5000;
+/// Busy-poll window of the lockstep process pair: longer than one answer takes.
+const PROCESS_SPIN_US: u64 = 300;
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
@@ -60,8 +63,10 @@ fn in_process(scenario_name: &str) -> (f64, f64, f64, bool) {
     (m, p99, c, sim.truth.fallen)
 }
 
-/// Real-time factor and CPU µs per tick of the `sim` process in lockstep with `sim-pd-hold`.
-fn process_rtf(scenario: &str, port: u16) -> (f64, f64) {
+/// Real-time factor and CPU µs per tick of the `sim` process in lockstep with
+/// `sim-pd-hold`, both busy-polling `spin_us` for their next message (0: blocking).
+fn process_rtf(scenario: &str, port: u16, spin_us: u64) -> (f64, f64) {
+    let spin = spin_us.to_string();
     let url = format!("udpm://239.255.76.67:{port}?ttl=0");
     let seconds = TICKS as f64 * 1e-3;
     let sim = Command::new(env!("CARGO_BIN_EXE_sim"))
@@ -72,6 +77,8 @@ fn process_rtf(scenario: &str, port: u16) -> (f64, f64) {
             scenario,
             "--startup-timeout",
             "20",
+            "--spin-us",
+            &spin,
         ])
         .args(["--max-time", &seconds.to_string()])
         .stderr(Stdio::piped())
@@ -80,6 +87,7 @@ fn process_rtf(scenario: &str, port: u16) -> (f64, f64) {
     std::thread::sleep(Duration::from_millis(200));
     let mut pd = Command::new(env!("CARGO_BIN_EXE_sim-pd-hold"))
         .args(["--lcm-url", &url, "--scenario", scenario, "--idle", "1"])
+        .args(["--spin-us", &spin])
         .stderr(Stdio::null())
         .spawn()
         .expect("sim-pd-hold starts");
@@ -198,7 +206,16 @@ fn main() {
     }
     for (i, scenario) in ["flat", "lines"].iter().enumerate() {
         let (m, p99, cpu, fallen) = in_process(scenario);
-        let (rtf, process_cpu) = process_rtf(scenario, 17480 + i as u16);
+        // Median of three runs each: a run is one 5 s sample of a shared machine.
+        let process = |spin_us: u64| {
+            let mut runs: Vec<(f64, f64)> = (0..3)
+                .map(|k| process_rtf(scenario, 17480 + 8 * i as u16 + k, spin_us))
+                .collect();
+            runs.sort_by(|a, b| a.0.total_cmp(&b.0));
+            runs[1]
+        };
+        let (rtf, process_cpu) = process(0);
+        let (rtf_spin, process_cpu_spin) = process(PROCESS_SPIN_US);
         let ratio = |ours: f64, k: usize| {
             py.map(|v| format!("{:.2}", v[k] / ours))
                 .unwrap_or("n/a".into())
@@ -206,7 +223,8 @@ fn main() {
         println!(
             "sim {scenario:6}: in-process tick median {m:.0} us p99 {p99:.0} us (RTF {:.2}; {}x PyBullet's \
              tick rate), CPU median {cpu:.0} us (RTF {:.2}; {}x PyBullet's){}; \
-             sim process lockstep over LCM with sim-pd-hold: RTF {rtf:.2}, CPU {process_cpu:.0} us/tick",
+             sim process lockstep over LCM with sim-pd-hold: blocking RTF {rtf:.2} (CPU {process_cpu:.0} us/tick), \
+             busy-poll {PROCESS_SPIN_US} us RTF {rtf_spin:.2} (CPU {process_cpu_spin:.0} us/tick)",
             1e3 / m,
             ratio(m, 2),
             1e3 / cpu,

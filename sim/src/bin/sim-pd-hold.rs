@@ -25,6 +25,10 @@ struct Args {
     /// Exit after this many seconds without ATLAS_STATE.
     #[arg(long, default_value_t = 2.0)]
     idle: f64,
+    /// Busy-poll this many µs after each answer before blocking (the next state comes
+    /// within one sim tick in lockstep; costs a core while waiting).
+    #[arg(long, default_value_t = 0)]
+    spin_us: u64,
 }
 
 fn main() -> Result<()> {
@@ -38,8 +42,14 @@ fn main() -> Result<()> {
     let idle = Duration::from_secs_f64(args.idle);
     let mut last = Instant::now();
     let mut answered = 0u64;
+    let spin = Duration::from_micros(args.spin_us);
     while last.elapsed() < idle {
-        lcm.handle_timeout(Duration::from_millis(50))?;
+        let wait = if last.elapsed() < spin {
+            Duration::ZERO
+        } else {
+            Duration::from_millis(50)
+        };
+        lcm.handle_timeout(wait)?;
         while let Ok(r) = states.try_recv() {
             lcm.publish(ATLAS_COMMAND, pd.answer(&r.msg))?;
             answered += 1;
