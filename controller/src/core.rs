@@ -9,8 +9,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::balance::cmp_law::{CmpLaw, CmpLawInput, CmpLawSettings};
+use crate::balance::lunging::{Lunging, LungingSettings};
 use crate::foothold::{FootMeasurement, FootholdEstimator, FootholdEstimatorSettings};
-use crate::polygon::ConvexPolygon;
+use crate::polygon::{ConvexPolygon, MAX_VERTICES};
 use crate::robot_state::RobotState;
 use crate::walking::{
     check_plan, FootSense, FootholdKind, Footstep, Phase, PlanCheckSettings, PlanRejection, Side,
@@ -19,7 +20,7 @@ use crate::walking::{
 use crate::wbc::{MomentumWeight, WbcError, WbcSettings};
 use crate::whole_body::{Kinematics, WholeBodyController, WholeBodyDesired, WholeBodyGains};
 use model::atlas::{CONTACT_POINTS_SOLE, NUM_JOINTS};
-use nalgebra::{Isometry3, Vector2, Vector3};
+use nalgebra::{Isometry3, Point3, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -54,6 +55,7 @@ pub struct ControllerSettings {
     pub gains: WholeBodyGains,
     pub walking: WalkingSettings,
     pub cmp: CmpLawSettings,
+    pub lunging: LungingSettings,
     pub plan_check: PlanCheckSettings,
     pub safety: SafetySettings,
 }
@@ -70,6 +72,7 @@ impl Default for ControllerSettings {
             gains: WholeBodyGains::default(),
             walking: WalkingSettings::default(),
             cmp: CmpLawSettings::default(),
+            lunging: LungingSettings::default(),
             plan_check: PlanCheckSettings::default(),
             safety: SafetySettings::default(),
         }
@@ -151,6 +154,7 @@ pub struct ControllerCore {
     pub settings: ControllerSettings,
     whole_body: WholeBodyController,
     cmp_law: CmpLaw,
+    lunging: Lunging,
     walking: Option<Walking>,
     footholds: [FootholdEstimator; 2],
     full_sole: ConvexPolygon,
@@ -180,22 +184,34 @@ pub struct ControllerCore {
 /// The QP does not see joint torque limits, so its contact points must not ask for more.
 fn ankle_feasible(foothold: &ConvexPolygon, fz: f64, limits: &[f64; 2]) -> ConvexPolygon {
     let fz = fz.max(1.0);
-    let hx = limits[0] / fz;
-    let hy = limits[1] / fz;
-    let mut p = *foothold;
-    for (a, d) in [
-        (Vector2::new(hx, 0.0), Vector2::new(0.0, 1.0)),
-        (Vector2::new(-hx, 0.0), Vector2::new(0.0, -1.0)),
-        (Vector2::new(0.0, hy), Vector2::new(-1.0, 0.0)),
-        (Vector2::new(0.0, -hy), Vector2::new(1.0, 0.0)),
-    ] {
-        p = p.clip_left_of(&a, &d);
-    }
+    let p = foothold.clipped_to_box(limits[0] / fz, limits[1] / fz);
     if p.is_empty() {
         *foothold
     } else {
         p
     }
+}
+
+/// The hull, world x, y, of the usable footholds (sole frame) of the feet in contact.
+fn feasible_support(
+    usable: &[ConvexPolygon; 2],
+    sole_pose: &[Isometry3<f64>; 2],
+    in_contact: &[bool; 2],
+) -> ConvexPolygon {
+    let mut pts = [Vector2::zeros(); MAX_VERTICES];
+    let mut n = 0;
+    for side in 0..2 {
+        if !in_contact[side] {
+            continue;
+        }
+        for p in usable[side].vertices() {
+            if n < pts.len() {
+                pts[n] = (sole_pose[side] * Point3::new(p.x, p.y, 0.0)).coords.xy();
+                n += 1;
+            }
+        }
+    }
+    ConvexPolygon::hull(&pts[..n])
 }
 
 fn full_sole() -> ConvexPolygon {
@@ -231,6 +247,7 @@ impl ControllerCore {
         let ankle_limits = [limit_of("l_leg_aky"), limit_of("l_leg_akx")];
         Ok(Self {
             cmp_law: CmpLaw::new(settings.cmp),
+            lunging: Lunging::new(settings.lunging),
             whole_body,
             walking: None,
             footholds: [
@@ -423,8 +440,14 @@ impl ControllerCore {
             for f in self.footholds.iter_mut() {
                 f.touchdown(time, None, false);
             }
+            let mut walking_settings = self.settings.walking;
+            if walking_settings.cmp_ankle_box.is_none() {
+                let weight = kin.mass * 9.81;
+                walking_settings.cmp_ankle_box =
+                    Some([self.ankle_limits[0] / weight, self.ankle_limits[1] / weight]);
+            }
             self.walking = Some(Walking::new(
-                self.settings.walking,
+                walking_settings,
                 &feet,
                 [self.full_sole, self.full_sole],
                 time,
@@ -459,9 +482,25 @@ impl ControllerCore {
             }
             self.report.cop_desired_sole[side] = u.cop_desired;
         }
-        // ICP feedback.
+        // What the feet can carry within the ankle torque limits: the QP's contact
+        // points, and the support the CMP is kept in.
+        let usable = [0, 1].map(|side| {
+            ankle_feasible(
+                self.footholds[side].foothold(),
+                state.feet[side].fz,
+                &self.ankle_limits,
+            )
+        });
+        let contact_points = usable.map(|u| crate::foothold::contact_points::contact_points(&u));
+        let support = feasible_support(&usable, &kin.sole_pose, &out.in_contact);
+        // ICP feedback, lunging when the ICP leaves the safe area.
         let omega0 = self.settings.walking.omega0;
         let icp = kin.com.xy() + kin.com_velocity.xy() / omega0;
+        let single_support = out.in_contact != [true, true];
+        let safe = self
+            .lunging
+            .safe_area(&support, &out.next_foothold, single_support);
+        let lunging = self.lunging.update(time, &icp, &safe);
         let cmp = self.cmp_law.evaluate(&CmpLawInput {
             icp,
             icp_desired: out.icp.icp,
@@ -471,8 +510,8 @@ impl ControllerCore {
             mass: kin.mass,
             gravity: 9.81,
             motion_direction: out.motion_direction,
-            support: &out.support_polygon,
-            lunging: false,
+            support: &support,
+            lunging,
         });
         if matches!(out.phase, Phase::Standing) {
             self.yaw = mean_yaw(yaw_of(&walking.planted()[0]), yaw_of(&walking.planted()[1]));
@@ -487,29 +526,36 @@ impl ControllerCore {
                 cop_desired[side] = None;
             }
         }
-        let contact_points = [0, 1].map(|side| {
-            let limits = &self.ankle_limits;
-            let usable =
-                ankle_feasible(self.footholds[side].foothold(), state.feet[side].fz, limits);
-            crate::foothold::contact_points::contact_points(&usable)
-        });
         let desired = WholeBodyDesired {
             in_contact: out.in_contact,
             contact_points_sole: contact_points,
             cop_desired_sole: cop_desired,
             swing: out.swing,
             momentum_rate_xy: cmp.linear_momentum_rate.xy(),
-            momentum_weight: MomentumWeight::Normal,
+            momentum_weight: if lunging {
+                MomentumWeight::High
+            } else {
+                MomentumWeight::Normal
+            },
             com_height: self.com_height,
             yaw: self.yaw,
         };
         let wb = self.whole_body.solve(state, &desired)?;
         if wb.saturated != 0 && self.debug_saturation {
-            let names: Vec<&str> = (0..NUM_JOINTS)
+            let names: Vec<String> = (0..NUM_JOINTS)
                 .filter(|j| wb.saturated & (1 << j) != 0)
-                .map(|j| model::atlas::JOINT_NAMES[j])
+                .map(|j| {
+                    format!(
+                        "{} {:.0}",
+                        model::atlas::JOINT_NAMES[j],
+                        wb.tau_requested[j]
+                    )
+                })
                 .collect();
-            eprintln!("t={:.3} saturated: {:?}", time, names);
+            eprintln!(
+                "t={:.3} saturated: {:?} cop_qp {:?} fz_qp {:?} fz_meas [{:.0}, {:.0}]",
+                time, names, wb.cop_qp_sole, wb.normal_force_qp, state.feet[0].fz, state.feet[1].fz
+            );
         }
         for side in 0..2 {
             self.cop_desired_last[side] = cop_desired[side]
@@ -554,8 +600,12 @@ impl ControllerCore {
             qp_ok: true,
             qp_iterations: wb.qp_iterations,
             qp_solve_us: wb.qp_solve_us,
-            lunging: false,
-            momentum_weight: self.settings.wbc.momentum_weight,
+            lunging,
+            momentum_weight: if lunging {
+                self.settings.wbc.momentum_weight_high
+            } else {
+                self.settings.wbc.momentum_weight
+            },
             cop_desired_sole: cop_desired,
         };
         self.last_output = Some(out);

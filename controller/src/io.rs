@@ -21,6 +21,8 @@ use lcmtypes::foothold::{controller_status_t, footstep_plan_t, plan_control_t, p
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+use crate::tick_stats::TickStats;
+
 pub const EST_ROBOT_STATE: &str = "EST_ROBOT_STATE";
 pub const COMMITTED_FOOTSTEP_PLAN: &str = "COMMITTED_FOOTSTEP_PLAN";
 pub const STOP_WALKING: &str = "STOP_WALKING";
@@ -83,6 +85,9 @@ pub fn run(core: &mut ControllerCore, settings: IoSettings, stop: &AtomicBool) -
         crate::polygon::ConvexPolygon::hull(&pts)
     };
     let mut q_joints = [0.0; model::atlas::NUM_JOINTS];
+    // State in to command out, and the QP solve within it [µs].
+    let mut tick_stats = TickStats::new(20_000);
+    let mut qp_stats = TickStats::new(20_000);
 
     while !stop.load(Ordering::Relaxed) {
         lcm.handle_timeout(Duration::from_millis(5))?;
@@ -114,6 +119,10 @@ pub fn run(core: &mut ControllerCore, settings: IoSettings, stop: &AtomicBool) -
                     fill_command(&mut command, state.utime, &q_joints, &cmd);
                     lcm.publish(ATLAS_COMMAND, &command)?;
                     let tick_us = t0.elapsed().as_secs_f64() * 1e6;
+                    tick_stats.record(tick_us);
+                    if core.report.qp_ok {
+                        qp_stats.record(core.report.qp_solve_us);
+                    }
                     if core.counters.ticks % settings.status_every.max(1) as i64 == 0 {
                         let errors: u64 = subs.iter().map(|s| s.stats().decode_errors()).sum();
                         fill_status(
@@ -188,5 +197,10 @@ pub fn run(core: &mut ControllerCore, settings: IoSettings, stop: &AtomicBool) -
             last_heartbeat = Instant::now();
         }
     }
+    eprintln!(
+        "controller: tick (state in to command out): {}; QP solve: {}",
+        tick_stats.summary(),
+        qp_stats.summary()
+    );
     Ok(())
 }

@@ -4,7 +4,8 @@
 //! - `balance`: the ICP plan through the footholds and the CMP feedback law;
 //! - `walking`: footsteps, plan checks, swing trajectories and the walking state machine;
 //! - `foothold`: exploration, rotation detection, crops, CoP hull and line fit;
-//! - `polygon`: fixed-capacity convex polygons for all of the above.
+//! - `polygon`: fixed-capacity convex polygons for all of the above;
+//! - `tick_stats`: the allocation-free tick-time histogram behind the exit summary.
 
 pub mod balance;
 pub mod core;
@@ -13,6 +14,7 @@ pub mod io;
 pub mod messages;
 pub mod polygon;
 pub mod robot_state;
+pub mod tick_stats;
 pub mod walking;
 pub mod wbc;
 pub mod whole_body;

@@ -184,6 +184,20 @@ impl ConvexPolygon {
         Self::hull(out.vertices())
     }
 
+    /// The part within the axis-aligned box |x| ≤ hx, |y| ≤ hy (empty if none).
+    pub fn clipped_to_box(&self, hx: f64, hy: f64) -> Self {
+        let mut p = *self;
+        for (a, d) in [
+            (Vector2::new(hx, 0.0), Vector2::new(0.0, 1.0)),
+            (Vector2::new(-hx, 0.0), Vector2::new(0.0, -1.0)),
+            (Vector2::new(0.0, hy), Vector2::new(-1.0, 0.0)),
+            (Vector2::new(0.0, -hy), Vector2::new(1.0, 0.0)),
+        ] {
+            p = p.clip_left_of(&a, &d);
+        }
+        p
+    }
+
     /// The polygon moved inwards by `margin` [m]; shrinks towards the centroid and never
     /// inverts (a polygon thinner than 2·margin collapses to its centroid).
     pub fn shrunk(&self, margin: f64) -> Self {

@@ -129,7 +129,10 @@ pub struct WholeBodyDesired {
 
 #[derive(Clone, Debug)]
 pub struct WholeBodyOutput {
+    /// Joint torques within the effort limits.
     pub tau_joints: [f64; NUM_JOINTS],
+    /// The inverse-dynamics torques before the effort limits (what saturated asked for).
+    pub tau_requested: [f64; NUM_JOINTS],
     pub vdot_joints: [f64; NUM_JOINTS],
     /// Integrated desired joint velocity for the velocity feedback.
     pub qd_desired: [f64; NUM_JOINTS],
@@ -246,6 +249,7 @@ impl WholeBodyController {
             kinematics: None,
             output: WholeBodyOutput {
                 tau_joints: [0.0; NUM_JOINTS],
+                tau_requested: [0.0; NUM_JOINTS],
                 vdot_joints: [0.0; NUM_JOINTS],
                 qd_desired: [0.0; NUM_JOINTS],
                 velocity_gain,
@@ -527,6 +531,7 @@ impl WholeBodyController {
                     "inverse dynamics gave a non-finite torque",
                 ));
             }
+            out.tau_requested[j] = t;
             out.tau_joints[j] = t.clamp(-self.effort_limit[j], self.effort_limit[j]);
             out.vdot_joints[j] = sol.qp.vdot[6 + j];
             let qd = state.v[6 + j];

@@ -30,17 +30,22 @@ fn plan_to_file(s: &Session, tag: &str) -> Result<PathBuf> {
 
 /// Count swing starts while running to `until`.
 fn run_counting_swings(s: &mut Session, until: f64, last_state: &mut String) -> Result<u32> {
-    let mut swings = 0;
-    s.run_until(until, |s| {
-        if let Some(st) = &s.status {
-            if st.state_name == "swing" && *last_state != "swing" {
-                swings += 1;
-            }
-            *last_state = st.state_name.clone();
+    Ok(run_timing_swings(s, until, last_state)?.len() as u32)
+}
+
+/// Run to `until`; the controller times [s] at which swings started, from every status
+/// (not only the latest one of each read).
+fn run_timing_swings(s: &mut Session, until: f64, last_state: &mut String) -> Result<Vec<f64>> {
+    s.keep_statuses = true;
+    s.run_until(until, |_| Ok(()))?;
+    let mut starts = vec![];
+    for st in s.statuses.drain(..) {
+        if st.state_name == "swing" && *last_state != "swing" {
+            starts.push(st.utime as f64 * 1e-6);
         }
-        Ok(())
-    })?;
-    Ok(swings)
+        *last_state = st.state_name.clone();
+    }
+    Ok(starts)
 }
 
 #[test]
@@ -119,11 +124,14 @@ fn plan_commit_walk_and_refusals() -> Result<()> {
     Ok(())
 }
 
-/// Known failure, kept visible: after a mid-plan stop the controller reaches standing in
-/// a staggered stance, and in 2 of 3 runs the robot collapses about 0.3 s later. The same
-/// stance reached by a plan that ends there is stable, so the stop path is at fault.
+/// STOP_WALKING from the operator tool mid-plan: no new swing starts, the robot comes
+/// to standing in the stance it has, and does not fall.
+///
+/// Known failure, kept visible: the stop itself is honoured (no swing starts after it),
+/// but on the way back to standing from 0.4 m steps the trailing foot is unloaded, slides
+/// and the robot falls in 2 of 3 runs.
 #[test]
-#[ignore = "falls after a mid-plan stop (issue 9 stays open); run with --ignored"]
+#[ignore = "falls on the way back to standing after a mid-plan stop (issue 9 stays open); run with --ignored"]
 fn stop_ends_walking_at_double_support() -> Result<()> {
     let mut s = Session::start_with("flat", 40.0, &[], true)?;
     s.wait_standing(1.0)?;
@@ -134,16 +142,29 @@ fn stop_ends_walking_at_double_support() -> Result<()> {
     let swings = run_counting_swings(&mut s, t + 4.0, &mut last_state)?;
     let planned = s.status.as_ref().map_or(0, |st| st.num_steps);
     ensure!(swings >= 2, "walking did not start ({swings} swings)");
-    s.operator(&["stop"])?;
+    let sent = s.operator(&["stop"])?;
+    // The sim time the tool stamped on STOP_WALKING; the session read nothing while the
+    // tool ran, so the statuses since then are judged against that time.
+    let stop_time: f64 = sent
+        .split("at sim time ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .with_context(|| format!("no stop time in {sent:?}"))?;
     let t = s.time();
-    let after = run_counting_swings(&mut s, t + 4.0, &mut last_state)?;
+    let starts = run_timing_swings(&mut s, t + 4.0, &mut last_state)?;
+    // A swing may begin while the message is on its way (a few ticks), none after.
+    let late: Vec<&f64> = starts.iter().filter(|t| **t > stop_time + 0.02).collect();
     let st = s.status.clone().context("no status")?;
     ensure!(
         st.state_name == "standing",
         "not standing after stop: {}",
         st.state_name
     );
-    ensure!(after == 0, "{after} swings started after the stop");
+    ensure!(
+        late.is_empty(),
+        "swings started at {late:?} s after the stop at {stop_time:.3} s"
+    );
     ensure!(
         (swings as i32) < planned,
         "the stop came too late to test ({swings} of {planned} steps)"

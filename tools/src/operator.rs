@@ -481,7 +481,10 @@ pub fn stop(lcm_url: &str, args: StopArgs) -> Result<()> {
     bus.lcm
         .publish(STOP_WALKING, &msg)
         .context("publishing STOP_WALKING")?;
-    eprintln!("sent STOP_WALKING for plan {plan_id}");
+    println!(
+        "sent STOP_WALKING for plan {plan_id} at sim time {:.3} s",
+        msg.utime as f64 * 1e-6
+    );
     Ok(())
 }
 

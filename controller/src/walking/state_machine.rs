@@ -20,7 +20,9 @@ use serde::{Deserialize, Serialize};
 pub struct WalkingSettings {
     /// LIPM pendulum constant ω0 = sqrt(g / z) [1/s]; IHMC used ~3.0 in sim.
     pub omega0: f64,
-    /// Time to bring the CMP back between the feet after the last step [s].
+    /// Time to bring the CMP back between the feet after the last step [s]. Short, so
+    /// the CoM is already moving over the last step while its foot reaches for the
+    /// ground (0.3 m steps are near the leg's reach with the CMP under the ankle).
     pub final_transfer_time: f64,
     /// Normal force that means a foot has landed [N].
     pub touchdown_force: f64,
@@ -32,18 +34,31 @@ pub struct WalkingSettings {
     pub max_swing_overrun: f64,
     /// Steps the ICP plan looks ahead.
     pub lookahead_steps: usize,
+    /// Half extents (x, y) of the box around the ankle (the sole origin) where a foot
+    /// carrying the whole weight stays within its ankle torque limits [m]. A foot's
+    /// planned CMP is the centroid of its foothold within this box. `None`: the
+    /// controller derives it from the model's limits and mass.
+    pub cmp_ankle_box: Option<[f64; 2]>,
+    /// After a stop, how far beyond the ICP (away from the stance midpoint) the CMP
+    /// starts on the way back [m].
+    pub stop_cmp_lead: f64,
+    /// Upper bound of that way back [s].
+    pub max_stop_transfer_time: f64,
 }
 
 impl Default for WalkingSettings {
     fn default() -> Self {
         Self {
             omega0: 3.0,
-            final_transfer_time: 1.0,
+            final_transfer_time: 0.5,
             touchdown_force: 100.0,
             touchdown_min_phase: 0.8,
             overrun_descent_speed: 0.1,
             max_swing_overrun: 0.3,
             lookahead_steps: 3,
+            cmp_ankle_box: None,
+            stop_cmp_lead: 0.03,
+            max_stop_transfer_time: 3.0,
         }
     }
 }
@@ -75,6 +90,8 @@ pub struct WalkingOutput {
     pub icp: IcpReference,
     /// Convex hull of the contact footholds, world x, y.
     pub support_polygon: ConvexPolygon,
+    /// In transfer and swing, the foothold of the step under way (world x, y); else empty.
+    pub next_foothold: ConvexPolygon,
     /// Unit direction of travel (zero when standing).
     pub motion_direction: Vector2<f64>,
     /// The step whose foot landed this tick.
@@ -95,6 +112,8 @@ pub struct Walking {
     planted: [Isometry3<f64>; 2],
     footholds: [ConvexPolygon; 2],
     stop_requested: bool,
+    /// How long the current to-standing phase lasts [s].
+    to_standing_time: f64,
 }
 
 impl Walking {
@@ -106,7 +125,7 @@ impl Walking {
         time: f64,
     ) -> Self {
         let planted = [feet[0].sole_pose, feet[1].sole_pose];
-        let mid = midpoint(&planted, &footholds);
+        let mid = midpoint(&planted, &footholds, settings.cmp_ankle_box);
         let icp_plan = hold_at(settings.omega0, mid);
         Self {
             settings,
@@ -119,6 +138,7 @@ impl Walking {
             planted,
             footholds,
             stop_requested: false,
+            to_standing_time: settings.final_transfer_time,
         }
     }
 
@@ -183,18 +203,92 @@ impl Walking {
     }
 
     fn begin_to_standing(&mut self, time: f64) {
-        let start_cmp = self.cmp_now(time);
+        let mid = midpoint(&self.planted, &self.footholds, self.settings.cmp_ankle_box);
+        let segment = if self.stop_requested {
+            // A stop cuts the plan short where its ICP was heading on to the next step:
+            // start the way back from where the reference is now, without a jump.
+            let icp_now = self.icp_plan.evaluate(self.plan_time(time)).icp;
+            self.stop_segment(icp_now, mid)
+        } else {
+            CmpSegment {
+                start: self.cmp_now(time),
+                end: mid,
+                duration: self.settings.final_transfer_time,
+            }
+        };
         self.phase = Phase::ToStanding;
         self.phase_start = time;
         self.plan_start = time;
-        let mid = midpoint(&self.planted, &self.footholds);
-        let segments = [CmpSegment {
-            start: start_cmp,
-            end: mid,
-            duration: self.settings.final_transfer_time,
-        }];
-        self.icp_plan = IcpPlan::new(self.settings.omega0, &segments)
+        self.to_standing_time = segment.duration;
+        self.icp_plan = IcpPlan::new(self.settings.omega0, &[segment])
             .unwrap_or_else(|_| hold_at(self.settings.omega0, mid));
+    }
+
+    /// The CMP segment that brings an ICP at `icp_now` to rest at `mid`, its ICP reference
+    /// starting at `icp_now`: the CMP starts `stop_cmp_lead` beyond the ICP (away from
+    /// `mid`) and the duration is what makes the reference continuous, at least
+    /// `final_transfer_time`.
+    fn stop_segment(&self, icp_now: Vector2<f64>, mid: Vector2<f64>) -> CmpSegment {
+        let omega0 = self.settings.omega0;
+        let lead = self.settings.stop_cmp_lead;
+        let away = icp_now - mid;
+        let d = away.norm();
+        let t_min = self.settings.final_transfer_time;
+        if d < 1e-3 || lead <= 0.0 {
+            return CmpSegment {
+                start: icp_now,
+                end: mid,
+                duration: t_min,
+            };
+        }
+        // With a linear CMP from c0 to c1 and the ICP at rest on c1 at the end, the ICP
+        // starts at c1 + a(T) (c0 − c1), a rising with T; pick T with a(T) = d/(d + lead).
+        let a_of = |t: f64| {
+            IcpPlan::new(
+                omega0,
+                &[CmpSegment {
+                    start: Vector2::new(1.0, 0.0),
+                    end: Vector2::zeros(),
+                    duration: t,
+                }],
+            )
+            .map_or(0.0, |p| p.evaluate(0.0).icp.x)
+        };
+        let want = d / (d + lead);
+        let (mut lo, mut hi) = (t_min, self.settings.max_stop_transfer_time.max(t_min));
+        if a_of(lo) >= want {
+            hi = lo;
+        } else if a_of(hi) <= want {
+            lo = hi;
+        } else {
+            for _ in 0..40 {
+                let m = 0.5 * (lo + hi);
+                if a_of(m) < want {
+                    lo = m;
+                } else {
+                    hi = m;
+                }
+            }
+        }
+        let duration = 0.5 * (lo + hi);
+        let a = a_of(duration).max(1e-6);
+        CmpSegment {
+            start: mid + away / a,
+            end: mid,
+            duration,
+        }
+    }
+
+    /// Time into the ICP plan; in swing it is held at touchdown time, not run on into
+    /// the next transfer.
+    fn plan_time(&self, time: f64) -> f64 {
+        match self.phase {
+            Phase::Swing { step } => {
+                let s = &self.steps[step];
+                (time - self.plan_start).min(s.transfer_time + s.swing_time)
+            }
+            _ => time - self.plan_start,
+        }
     }
 
     /// CMP path from `start_cmp` through the stance footholds of steps `first..`.
@@ -212,7 +306,7 @@ impl Walking {
         let last = (first + self.settings.lookahead_steps).min(self.steps.len());
         for step in &self.steps[first..last] {
             let stance = step.side.other().index();
-            let stance_cmp = centroid_world(&feet[stance], &holds[stance]);
+            let stance_cmp = cmp_point(&feet[stance], &holds[stance], self.settings.cmp_ankle_box);
             segments[n] = CmpSegment {
                 start: cmp,
                 end: stance_cmp,
@@ -228,7 +322,7 @@ impl Walking {
             feet[step.side.index()] = step.sole_pose;
             holds[step.side.index()] = step.foothold;
         }
-        let end = midpoint(&feet, &holds);
+        let end = midpoint(&feet, &holds, self.settings.cmp_ankle_box);
         segments[n] = CmpSegment {
             start: cmp,
             end,
@@ -302,7 +396,7 @@ impl Walking {
                 }
             }
             Phase::ToStanding => {
-                if t_phase >= self.settings.final_transfer_time {
+                if t_phase >= self.to_standing_time {
                     self.phase = Phase::Standing;
                     self.phase_start = time;
                     self.plan_start = time;
@@ -310,7 +404,7 @@ impl Walking {
                     self.stop_requested = false;
                     self.icp_plan = hold_at(
                         self.settings.omega0,
-                        midpoint(&self.planted, &self.footholds),
+                        midpoint(&self.planted, &self.footholds, self.settings.cmp_ankle_box),
                     );
                 }
             }
@@ -337,15 +431,7 @@ impl Walking {
             _ => ([true, true], None),
         };
 
-        // In swing the plan is held at touchdown time, not run into the next transfer.
-        let t_plan = match self.phase {
-            Phase::Swing { step } => {
-                let s = &self.steps[step];
-                (time - self.plan_start).min(s.transfer_time + s.swing_time)
-            }
-            _ => time - self.plan_start,
-        };
-        let icp = self.icp_plan.evaluate(t_plan);
+        let icp = self.icp_plan.evaluate(self.plan_time(time));
         let motion_direction = match self.phase {
             Phase::Transfer { step } | Phase::Swing { step } => {
                 let s = &self.steps[step];
@@ -359,12 +445,17 @@ impl Walking {
             }
             _ => Vector2::zeros(),
         };
+        let next_foothold = match self.phase {
+            Phase::Transfer { step } | Phase::Swing { step } => foothold_world(&self.steps[step]),
+            _ => ConvexPolygon::default(),
+        };
         WalkingOutput {
             phase: self.phase,
             in_contact,
             swing,
             icp,
             support_polygon: self.support_polygon(in_contact),
+            next_foothold,
             motion_direction,
             touchdown,
             plan_finished,
@@ -372,13 +463,40 @@ impl Walking {
     }
 }
 
-fn centroid_world(pose: &Isometry3<f64>, foothold: &ConvexPolygon) -> Vector2<f64> {
-    let c = foothold.centroid();
+fn foothold_world(step: &Footstep) -> ConvexPolygon {
+    let mut pts = [Vector2::zeros(); MAX_VERTICES];
+    let v = step.foothold.vertices();
+    for (w, p) in pts.iter_mut().zip(v) {
+        *w = step.to_world_xy(p);
+    }
+    ConvexPolygon::hull(&pts[..v.len().min(MAX_VERTICES)])
+}
+
+/// A foot's planned CMP (world x, y): the centroid of its foothold, within the ankle
+/// box when one is given and the two overlap.
+fn cmp_point(
+    pose: &Isometry3<f64>,
+    foothold: &ConvexPolygon,
+    ankle_box: Option<[f64; 2]>,
+) -> Vector2<f64> {
+    let region = match ankle_box {
+        Some([hx, hy]) => foothold.clipped_to_box(hx, hy),
+        None => *foothold,
+    };
+    let c = if region.is_empty() {
+        foothold.centroid()
+    } else {
+        region.centroid()
+    };
     (pose * Point3::new(c.x, c.y, 0.0)).coords.xy()
 }
 
-fn midpoint(feet: &[Isometry3<f64>; 2], holds: &[ConvexPolygon; 2]) -> Vector2<f64> {
-    (centroid_world(&feet[0], &holds[0]) + centroid_world(&feet[1], &holds[1])) / 2.0
+fn midpoint(
+    feet: &[Isometry3<f64>; 2],
+    holds: &[ConvexPolygon; 2],
+    ankle_box: Option<[f64; 2]>,
+) -> Vector2<f64> {
+    (cmp_point(&feet[0], &holds[0], ankle_box) + cmp_point(&feet[1], &holds[1], ankle_box)) / 2.0
 }
 
 fn hold_at(omega0: f64, p: Vector2<f64>) -> IcpPlan {
@@ -524,5 +642,70 @@ mod tests {
         let out = w.step(0.001, &feet);
         assert_eq!(out.phase, Phase::ToStanding);
         assert!(out.swing.is_none());
+    }
+
+    /// A stop during a swing lets the foot land, then brings the ICP back between the
+    /// feet from where its reference was, without a jump, and to rest.
+    #[test]
+    fn a_stop_in_swing_returns_the_icp_continuously_and_comes_to_rest() {
+        let mut feet = [
+            FootSense {
+                sole_pose: pose(0.0, 0.12),
+                fz: 900.0,
+            },
+            FootSense {
+                sole_pose: pose(0.0, -0.12),
+                fz: 900.0,
+            },
+        ];
+        let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
+        let plan: Vec<Footstep> = (0..6)
+            .map(|i| {
+                let side = if i % 2 == 0 { Side::Left } else { Side::Right };
+                let y = if i % 2 == 0 { 0.12 } else { -0.12 };
+                step(side, 0.3 * (i + 1) as f64, y)
+            })
+            .collect();
+        assert!(w.start_plan(plan, 0.0));
+        let dt = 1e-3;
+        let mut t = 0.0;
+        let mut last_icp = None::<Vector2<f64>>;
+        let mut stopped = false;
+        let mut largest_jump: f64 = 0.0;
+        let mut swing_start = None;
+        while t < 8.0 {
+            t += dt;
+            let out = w.step(t, &feet);
+            if let Some((side, s)) = out.swing {
+                let t0 = *swing_start.get_or_insert(t);
+                feet[side.index()].fz = 0.0;
+                feet[side.index()].sole_pose.translation.vector = s.position;
+                if t - t0 >= 0.6 - 1e-9 {
+                    feet[side.index()].fz = 900.0;
+                }
+                // Stop in the middle of the second swing.
+                if !stopped && out.phase == (Phase::Swing { step: 1 }) && t - t0 > 0.3 {
+                    w.request_stop();
+                    stopped = true;
+                }
+            }
+            if out.touchdown.is_some() {
+                swing_start = None;
+            }
+            if let (Some(prev), true) = (last_icp, stopped) {
+                largest_jump = largest_jump.max((out.icp.icp - prev).norm());
+            }
+            last_icp = Some(out.icp.icp);
+        }
+        assert!(stopped && w.is_standing());
+        // Two steps taken: the feet are at 0.3 and 0.6.
+        let mid = (w.planted()[0].translation.vector + w.planted()[1].translation.vector) / 2.0;
+        assert!((mid.x - 0.45).abs() < 1e-9, "stopped where {mid:?}");
+        // At 1 kHz a continuous reference moves well under a millimetre a tick.
+        assert!(largest_jump < 1e-3, "ICP reference jumped {largest_jump} m");
+        let end = w.step(t + dt, &feet);
+        let rest = midpoint(w.planted(), w.footholds(), None);
+        assert!((end.icp.icp - rest).norm() < 1e-6);
+        assert!(end.icp.icp_velocity.norm() < 1e-9);
     }
 }
