@@ -86,6 +86,7 @@ pub fn run(core: &mut ControllerCore, settings: IoSettings, stop: &AtomicBool) -
     };
     let mut q_joints = [0.0; model::atlas::NUM_JOINTS];
     // State in to command out, and the QP solve within it [µs].
+    let mut qp_failures_seen = 0i64;
     let mut tick_stats = TickStats::new(20_000);
     let mut qp_stats = TickStats::new(20_000);
 
@@ -120,6 +121,15 @@ pub fn run(core: &mut ControllerCore, settings: IoSettings, stop: &AtomicBool) -
                     lcm.publish(ATLAS_COMMAND, &command)?;
                     let tick_us = t0.elapsed().as_secs_f64() * 1e6;
                     tick_stats.record(tick_us);
+                    if core.counters.qp_failures > qp_failures_seen {
+                        qp_failures_seen = core.counters.qp_failures;
+                        if qp_failures_seen <= 10 {
+                            eprintln!(
+                                "controller: QP failed at t={:.3} s ({} so far): {}",
+                                state.time, qp_failures_seen, core.last_error
+                            );
+                        }
+                    }
                     if core.report.qp_ok {
                         qp_stats.record(core.report.qp_solve_us);
                     }

@@ -355,7 +355,7 @@ impl WholeBodyController {
         };
         let r = self.data.o_m_f[frame].rot;
         let r_d = Rotation3::from_euler_angles(0.0, 0.0, yaw);
-        let error = (r_d * Rotation3::from_matrix_unchecked(r).transpose()).scaled_axis();
+        let error = rotation_error(&r_d, &Rotation3::from_matrix_unchecked(r));
         let w = self.jac[jac].fixed_rows::<3>(3) * &state.v;
         let t = &mut self.input.tasks[task];
         t.active = true;
@@ -383,9 +383,10 @@ impl WholeBodyController {
                 }
                 let m = self.data.o_m_f[self.sole_frames[side]];
                 let pos_err = sample.position - m.trans;
-                let rot_err = (sample.orientation.to_rotation_matrix()
-                    * Rotation3::from_matrix_unchecked(m.rot).transpose())
-                .scaled_axis();
+                let rot_err = rotation_error(
+                    &sample.orientation.to_rotation_matrix(),
+                    &Rotation3::from_matrix_unchecked(m.rot),
+                );
                 for r in 0..3 {
                     task.desired[r] = sample.acceleration[r]
                         + g.swing_kp_linear * pos_err[r]
@@ -568,5 +569,41 @@ impl WholeBodyController {
         out.qp_iterations = sol.qp.iterations;
         out.qp_solve_us = sol.qp.total_time_s * 1e6;
         Ok(&self.output)
+    }
+}
+
+/// The rotation taking `actual` to `desired`, as a world-axis rotation vector. Through a
+/// quaternion: `Rotation3::scaled_axis` takes acos of the trace, which is NaN when
+/// rounding puts the trace of a near-identity rotation past 3.
+fn rotation_error(desired: &Rotation3<f64>, actual: &Rotation3<f64>) -> Vector3<f64> {
+    UnitQuaternion::from_rotation_matrix(&(desired * actual.transpose())).scaled_axis()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A rounding-level non-orthonormal near-identity rotation (trace just past 3) must
+    /// give a small finite error, not NaN.
+    #[test]
+    fn rotation_error_of_a_rounded_near_identity_is_finite() {
+        let m = nalgebra::Matrix3::new(
+            1.0 + 4e-16,
+            -1e-9,
+            0.0,
+            1e-9,
+            1.0 + 4e-16,
+            0.0,
+            0.0,
+            0.0,
+            1.0,
+        );
+        let actual = Rotation3::from_matrix_unchecked(m);
+        let e = rotation_error(&Rotation3::identity(), &actual);
+        assert!(e.iter().all(|v| v.is_finite()), "{e:?}");
+        assert!((e - Vector3::new(0.0, 0.0, -1e-9)).norm() < 1e-12, "{e:?}");
+        // What the old path gave: acos of a trace past 3.
+        let old = (Rotation3::identity() * actual.transpose()).scaled_axis();
+        eprintln!("Rotation3::scaled_axis on it: {old:?}");
     }
 }

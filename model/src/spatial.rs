@@ -484,9 +484,10 @@ pub fn log3(r: &Matrix3<f64>) -> Vector3<f64> {
         // Near identity: theta/sin(theta) = 1 + theta^2/6.
         return vee * (1.0 + theta * theta / 6.0);
     }
-    // Near pi: use the symmetric part.
+    // Near pi: through a quaternion (Shepperd's method); `Rotation3::scaled_axis` takes
+    // acos of the trace, NaN once rounding puts it past -1.
     let rot = nalgebra::Rotation3::from_matrix_unchecked(*r);
-    rot.scaled_axis()
+    nalgebra::UnitQuaternion::from_rotation_matrix(&rot).scaled_axis()
 }
 
 /// SE(3) logarithm: the twist `ν` with `exp6(ν) = m`.
