@@ -103,12 +103,6 @@ impl Lunging {
         }
         self.active
     }
-
-    /// Back to normal (a new support situation, e.g. after standing up again).
-    pub fn reset(&mut self) {
-        self.active = false;
-        self.inside_since = None;
-    }
 }
 
 #[cfg(test)]
