@@ -530,6 +530,20 @@ mod tests {
         Isometry3::from_parts(Translation3::new(x, y, 0.0), UnitQuaternion::identity())
     }
 
+    /// Both feet planted side by side, each carrying half the weight.
+    fn standing_feet() -> [FootSense; 2] {
+        [
+            FootSense {
+                sole_pose: pose(0.0, 0.12),
+                fz: 900.0,
+            },
+            FootSense {
+                sole_pose: pose(0.0, -0.12),
+                fz: 900.0,
+            },
+        ]
+    }
+
     fn step(side: Side, x: f64, y: f64) -> Footstep {
         Footstep {
             side,
@@ -546,16 +560,7 @@ mod tests {
     /// Walk a plan with an ideal foot that lands exactly when the swing ends.
     #[test]
     fn walks_through_the_phases_and_ends_standing() {
-        let mut feet = [
-            FootSense {
-                sole_pose: pose(0.0, 0.12),
-                fz: 900.0,
-            },
-            FootSense {
-                sole_pose: pose(0.0, -0.12),
-                fz: 900.0,
-            },
-        ];
+        let mut feet = standing_feet();
         let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
         let plan = vec![
             step(Side::Left, 0.3, 0.12),
@@ -623,16 +628,7 @@ mod tests {
 
     #[test]
     fn stop_request_ends_at_double_support() {
-        let feet = [
-            FootSense {
-                sole_pose: pose(0.0, 0.12),
-                fz: 900.0,
-            },
-            FootSense {
-                sole_pose: pose(0.0, -0.12),
-                fz: 900.0,
-            },
-        ];
+        let feet = standing_feet();
         let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
         w.start_plan(
             vec![step(Side::Left, 0.3, 0.12), step(Side::Right, 0.6, -0.12)],
@@ -648,16 +644,7 @@ mod tests {
     /// feet from where its reference was, without a jump, and to rest.
     #[test]
     fn a_stop_in_swing_returns_the_icp_continuously_and_comes_to_rest() {
-        let mut feet = [
-            FootSense {
-                sole_pose: pose(0.0, 0.12),
-                fz: 900.0,
-            },
-            FootSense {
-                sole_pose: pose(0.0, -0.12),
-                fz: 900.0,
-            },
-        ];
+        let mut feet = standing_feet();
         let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
         let plan: Vec<Footstep> = (0..6)
             .map(|i| {
