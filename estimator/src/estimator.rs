@@ -428,8 +428,15 @@ impl<K: LegKinematics> Estimator<K> {
 
     /// Leg odometry from each foot in contact, fused into the base filter
     /// (the soles in `ws` must be current).
+    ///
+    /// A foot that only brushes the ground (a swing foot scuffing, a trailing foot
+    /// unloading) can pass the contact trigger while it slides; its "foot at rest"
+    /// velocity is then wrong by the sliding speed. So each foot's velocity noise
+    /// grows as its share of the load falls, and when two feet disagree by more
+    /// than `odometry_slip_m_s` the lighter one is dropped for the tick.
     fn odometry_updates(&mut self, r: &nalgebra::Matrix3<f64>, omega_world: &Vector3<f64>) {
-        for side in 0..2 {
+        let mut measured: [Option<crate::leg_odometry::FootMeasurement>; 2] = [None; 2];
+        for (side, slot) in measured.iter_mut().enumerate() {
             if !self.status.in_contact[side] {
                 self.odometry.release(side);
                 continue;
@@ -444,11 +451,23 @@ impl<K: LegKinematics> Estimator<K> {
                 cop_sole: self.status.cop_sole[side],
             };
             let p_est = self.base.position();
-            let m = self.odometry.measure(side, &foot, r, omega_world, &p_est);
-            self.base.update_velocity(
-                &m.pelvis_velocity_world,
-                self.settings.odometry_velocity_noise_m_s,
-            );
+            *slot = Some(self.odometry.measure(side, &foot, r, omega_world, &p_est));
+        }
+        let load = self.status.fz.map(|f| f.max(0.0));
+        let total = load[0] + load[1];
+        if let [Some(a), Some(b)] = measured {
+            let disagreement = (a.pelvis_velocity_world - b.pelvis_velocity_world).norm();
+            if disagreement > self.settings.odometry_slip_m_s {
+                let lighter = if load[0] < load[1] { 0 } else { 1 };
+                measured[lighter] = None;
+                self.odometry.release(lighter);
+            }
+        }
+        for (side, m) in measured.iter().enumerate() {
+            let Some(m) = m else { continue };
+            let share = if total > 0.0 { load[side] / total } else { 0.5 };
+            let sigma = self.settings.odometry_velocity_noise_m_s / share.max(0.05).sqrt();
+            self.base.update_velocity(&m.pelvis_velocity_world, sigma);
             if let Some(p) = m.pelvis_position_world {
                 self.base
                     .update_position(&p, self.settings.odometry_position_noise_m);

@@ -40,6 +40,9 @@ pub struct EstimatorSettings {
     pub accel_bias_initial_sigma: f64,
     /// Leg odometry velocity measurement noise (1 sigma, per axis) [m/s].
     pub odometry_velocity_noise_m_s: f64,
+    /// Two feet in contact whose odometry velocities differ by more than this are
+    /// not both at rest: the lighter one is taken to slide and dropped [m/s].
+    pub odometry_slip_m_s: f64,
     /// Leg odometry position measurement noise against the foot anchor (1 sigma) [m].
     pub odometry_position_noise_m: f64,
     /// A foot rotating faster than this is not anchored for position [rad/s]
@@ -72,6 +75,7 @@ impl Default for EstimatorSettings {
             accel_bias_walk: 1e-3,
             accel_bias_initial_sigma: 0.1,
             odometry_velocity_noise_m_s: 0.03,
+            odometry_slip_m_s: 0.25,
             odometry_position_noise_m: 0.005,
             anchor_max_foot_rate_rad_s: 0.3,
             contact_on_n: 80.0,
@@ -104,7 +108,7 @@ impl EstimatorSettings {
 
     /// Check the ranges the filters rely on.
     pub fn validate(&self) -> Result<(), SettingsError> {
-        let positive: [(&'static str, f64); 12] = [
+        let positive: [(&'static str, f64); 13] = [
             ("nominal_dt_s", self.nominal_dt_s),
             ("max_gap_s", self.max_gap_s),
             ("reinit_gap_s", self.reinit_gap_s),
@@ -121,6 +125,7 @@ impl EstimatorSettings {
                 "odometry_velocity_noise_m_s",
                 self.odometry_velocity_noise_m_s,
             ),
+            ("odometry_slip_m_s", self.odometry_slip_m_s),
             ("odometry_position_noise_m", self.odometry_position_noise_m),
             ("contact_on_n", self.contact_on_n),
         ];
