@@ -65,10 +65,7 @@ impl Default for ControllerSettings {
         Self {
             // DESIGN's 0.5 left the swing foot 8° short of its yaw when turning in place
             // in our sim (the pelvis and chest objectives win); 5 lands it within 1-3°.
-            // DESIGN's linear 30 let the momentum objective hold the swing foot back
-            // on 0.4 m steps, so it came down while still 0.2 m short and scuffed.
             wbc: WbcSettings {
-                swing_foot_linear_weight: 100.0,
                 swing_foot_angular_weight: 5.0,
                 ..WbcSettings::default()
             },
