@@ -151,6 +151,7 @@ fn stop_ends_walking_at_double_support() -> Result<()> {
         .and_then(|r| r.split_whitespace().next())
         .and_then(|v| v.parse().ok())
         .with_context(|| format!("no stop time in {sent:?}"))?;
+    eprintln!("stop sent at sim time {stop_time:.3} s, after {swings} swings");
     let t = s.time();
     let starts = run_timing_swings(&mut s, t + 4.0, &mut last_state)?;
     // A swing may begin while the message is on its way (a few ticks), none after.
