@@ -36,11 +36,7 @@ fn odometry_through_the_cop_is_right_on_a_rolling_foot() {
     let mut twist = Vector6::zeros();
     twist.fixed_rows_mut::<3>(0).copy_from(&v_rel);
     twist.fixed_rows_mut::<3>(3).copy_from(&w_rel);
-    let qd = sole
-        .jacobian_pelvis
-        .lu()
-        .solve(&twist)
-        .expect("leg not singular");
+    let qd = leg_rates_for(&sole, &twist);
     let qd_leg: [f64; 6] = qd.as_slice().try_into().unwrap();
 
     let mut odo = LegOdometry::new(0.3);

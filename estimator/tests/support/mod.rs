@@ -8,6 +8,18 @@ use nalgebra::{Isometry3, Matrix6, Translation3, UnitQuaternion, Vector3};
 
 pub use model::atlas::JOINT_NAMES;
 
+/// The six leg joint rates that move the sole by `twist` (linear then angular, pelvis
+/// axes, relative to the pelvis).
+pub fn leg_rates_for(
+    sole: &SoleKinematics,
+    twist: &nalgebra::Vector6<f64>,
+) -> nalgebra::Vector6<f64> {
+    sole.jacobian_pelvis
+        .lu()
+        .solve(twist)
+        .expect("leg not singular")
+}
+
 pub fn joint_names() -> [String; NUM_JOINTS] {
     JOINT_NAMES.map(String::from)
 }
@@ -250,11 +262,7 @@ impl SwayRobot {
                 if err.norm() < 1e-13 {
                     break;
                 }
-                let dq = s
-                    .jacobian_pelvis
-                    .lu()
-                    .solve(&err)
-                    .expect("leg IK: singular");
+                let dq = leg_rates_for(&s, &err);
                 for j in 0..6 {
                     q[base + j] += dq[j];
                 }
