@@ -38,11 +38,7 @@ fn worst_error_while_scuffing(settings: EstimatorSettings) -> f64 {
             let mut twist = Vector6::zeros();
             let v_rel = truth.world_r_pelvis.inverse() * slide_world;
             twist.fixed_rows_mut::<3>(0).copy_from(&v_rel);
-            let extra = sole
-                .jacobian_pelvis
-                .lu()
-                .solve(&twist)
-                .expect("leg not singular");
+            let extra = leg_rates_for(&sole, &twist);
             for j in 0..6 {
                 msg.qd[24 + j] += extra[j];
             }
