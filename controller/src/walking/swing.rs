@@ -88,16 +88,21 @@ impl SwingTrajectory {
         let position = self.start + delta * s + up * b;
         let velocity = (delta * ds + up * db) * inv_t;
         let acceleration = (delta * dds + up * ddb) * (inv_t * inv_t);
+        // The foot turns over the first ORIENTATION_FRACTION of the swing, so that it
+        // has its landing orientation before touchdown can be detected.
+        let k = 1.0 / ORIENTATION_FRACTION;
+        let (r, dr, ddr) = min_jerk(tau * k);
+        let (dr, ddr) = (dr * k, ddr * k * k);
         let orientation =
-            UnitQuaternion::from_scaled_axis(self.rotation * s) * self.start_orientation;
+            UnitQuaternion::from_scaled_axis(self.rotation * r) * self.start_orientation;
         SwingSample {
             position,
             velocity,
             acceleration,
             orientation,
             // A single fixed world axis: ω = θ̇ axis, ω̇ = θ̈ axis.
-            angular_velocity: self.rotation * (ds * inv_t),
-            angular_acceleration: self.rotation * (dds * inv_t * inv_t),
+            angular_velocity: self.rotation * (dr * inv_t),
+            angular_acceleration: self.rotation * (ddr * inv_t * inv_t),
         }
     }
 }
@@ -129,6 +134,10 @@ mod tests {
             assert!(s.angular_velocity.norm() < 1e-12);
         }
         assert!((b.orientation.euler_angles().2 - 0.4).abs() < 1e-12);
+        // The turn is over by ORIENTATION_FRACTION of the swing, at rest.
+        let turned = tr.sample(0.6 * ORIENTATION_FRACTION);
+        assert!((turned.orientation.euler_angles().2 - 0.4).abs() < 1e-12);
+        assert!(turned.angular_velocity.norm() < 1e-12);
         // mid-swing clears the straight line by the swing height
         let mid = tr.sample(0.3);
         assert!((mid.position.z - (0.025 + 0.1)).abs() < 1e-12);
