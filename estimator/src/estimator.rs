@@ -7,7 +7,7 @@ use crate::base_kalman::BaseKalman;
 use crate::contact_detector::{cop_sole, SchmittTrigger, Wrench};
 use crate::joint_velocity_filter::JointVelocityFilter;
 use crate::kinematics::{LegKinematics, SoleKinematics, NUM_JOINTS};
-use crate::leg_odometry::{FootInput, LegOdometry};
+use crate::leg_odometry::{FootInput, FootMeasurement, LegOdometry};
 use crate::orientation_filter::{ImuSample, OrientationFilter};
 use crate::settings::EstimatorSettings;
 
@@ -435,7 +435,7 @@ impl<K: LegKinematics> Estimator<K> {
     /// grows as its share of the load falls, and when two feet disagree by more
     /// than `odometry_slip_m_s` the lighter one is dropped for the tick.
     fn odometry_updates(&mut self, r: &nalgebra::Matrix3<f64>, omega_world: &Vector3<f64>) {
-        let mut measured: [Option<crate::leg_odometry::FootMeasurement>; 2] = [None; 2];
+        let mut measured: [Option<FootMeasurement>; 2] = [None; 2];
         for (side, slot) in measured.iter_mut().enumerate() {
             if !self.status.in_contact[side] {
                 self.odometry.release(side);
