@@ -29,6 +29,11 @@ use serde::{Deserialize, Serialize};
 pub struct WholeBodyGains {
     pub swing_kp_linear: f64,
     pub swing_kd_linear: f64,
+    /// The swing foot's height has its own, stiffer gains: with the horizontal ones it
+    /// sagged up to 5 cm below its trajectory on 0.8 m swings and scuffed the ground
+    /// short of its foothold (raising the height's QP weight instead upset turning).
+    pub swing_kp_vertical: f64,
+    pub swing_kd_vertical: f64,
     pub swing_kp_angular: f64,
     pub swing_kd_angular: f64,
     /// Damping of a support foot's residual motion [1/s].
@@ -56,6 +61,8 @@ impl Default for WholeBodyGains {
         Self {
             swing_kp_linear: 150.0,
             swing_kd_linear: 25.0,
+            swing_kp_vertical: 400.0,
+            swing_kd_vertical: 40.0,
             swing_kp_angular: 100.0,
             swing_kd_angular: 20.0,
             support_kd: 10.0,
@@ -388,10 +395,14 @@ impl WholeBodyController {
                     &Rotation3::from_matrix_unchecked(m.rot),
                 );
                 for r in 0..3 {
-                    task.desired[r] = sample.acceleration[r]
-                        + g.swing_kp_linear * pos_err[r]
-                        + g.swing_kd_linear * (sample.velocity[r] - v[r])
-                        - self.jdot_v[side][r];
+                    let (kp, kd) = if r == 2 {
+                        (g.swing_kp_vertical, g.swing_kd_vertical)
+                    } else {
+                        (g.swing_kp_linear, g.swing_kd_linear)
+                    };
+                    task.desired[r] =
+                        sample.acceleration[r] + kp * pos_err[r] + kd * (sample.velocity[r] - v[r])
+                            - self.jdot_v[side][r];
                     task.desired[3 + r] = sample.angular_acceleration[r]
                         + g.swing_kp_angular * rot_err[r]
                         + g.swing_kd_angular * (sample.angular_velocity[r] - v[3 + r])
