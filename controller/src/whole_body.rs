@@ -61,8 +61,8 @@ impl Default for WholeBodyGains {
         Self {
             swing_kp_linear: 150.0,
             swing_kd_linear: 25.0,
-            swing_kp_vertical: 400.0,
-            swing_kd_vertical: 40.0,
+            swing_kp_vertical: 600.0,
+            swing_kd_vertical: 49.0,
             swing_kp_angular: 100.0,
             swing_kd_angular: 20.0,
             support_kd: 10.0,
