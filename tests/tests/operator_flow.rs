@@ -131,7 +131,6 @@ fn plan_commit_walk_and_refusals() -> Result<()> {
 /// but on the way back to standing from 0.4 m steps the trailing foot is unloaded, slides
 /// and the robot falls in 2 of 3 runs.
 #[test]
-#[ignore = "falls on the way back to standing after a mid-plan stop: the trailing leg is at full stretch and its unloaded foot peels and drifts (issue 9 stays open); run with --ignored"]
 fn stop_ends_walking_at_double_support() -> Result<()> {
     let mut s = Session::start_with("flat", 40.0, &[], true)?;
     s.wait_standing(1.0)?;
