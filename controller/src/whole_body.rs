@@ -30,7 +30,7 @@ pub struct WholeBodyGains {
     pub swing_kp_linear: f64,
     pub swing_kd_linear: f64,
     /// The swing foot's height has its own, stiffer gains: with the horizontal ones it
-    /// sagged up to 5 cm below its trajectory on 0.8 m swings and scuffed the ground
+    /// sagged centimetres below its trajectory on 0.8 m swings and scuffed the ground
     /// short of its foothold (raising the height's QP weight instead upset turning).
     pub swing_kp_vertical: f64,
     pub swing_kd_vertical: f64,

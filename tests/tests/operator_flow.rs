@@ -127,9 +127,9 @@ fn plan_commit_walk_and_refusals() -> Result<()> {
 /// STOP_WALKING from the operator tool mid-plan: no new swing starts, the robot comes
 /// to standing in the stance it has, and does not fall.
 ///
-/// Known failure, kept visible: the stop itself is honoured (no swing starts after it),
-/// but on the way back to standing from 0.4 m steps the trailing foot is unloaded, slides
-/// and the robot falls in 2 of 3 runs.
+/// Not yet reliable, kept visible: the stop is honoured (no swing starts after it), but
+/// on the way back to standing from 0.4 m steps the trailing leg is near full stretch;
+/// it passed 39 of 40 runs alone and fell once in the full suite.
 #[test]
 #[ignore = "passes 39 of 40 runs alone but fell once in the full suite: after a mid-plan stop from 0.4 m steps the trailing leg is near full stretch (issue 9 stays open); run with --ignored"]
 fn stop_ends_walking_at_double_support() -> Result<()> {
