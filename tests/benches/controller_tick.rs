@@ -8,7 +8,7 @@
 //! process binaries: `cargo build --release --workspace --bins`).
 
 use anyhow::{ensure, Context, Result};
-use foothold_tests::session::{plan_in_mid_feet, Session, StepSpec};
+use foothold_tests::session::{forward_steps, plan_in_mid_feet, Session};
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
@@ -22,17 +22,7 @@ fn main() -> Result<()> {
         );
         return Ok(());
     }
-    let steps: Vec<StepSpec> = (0..10)
-        .map(|i| {
-            let side = (i % 2) as i8;
-            StepSpec {
-                side,
-                x: 0.3 * (i + 1) as f64,
-                y: if side == 0 { 0.12 } else { -0.12 },
-                yaw: 0.0,
-            }
-        })
-        .collect();
+    let steps = forward_steps(10, 0.3, 0.12);
     let duration = 1.0 + 10.0 * 0.85 + 2.0;
     let mut s = Session::start("flat", duration + 1.0, &[])?;
     let status = s.wait_standing(1.0)?;

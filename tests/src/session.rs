@@ -72,6 +72,22 @@ pub struct StepSpec {
     pub yaw: f64,
 }
 
+/// `n` steps straight ahead, alternating from the left foot, each `length` ahead of the
+/// last, the feet `half_width` either side of the mid-feet line (mid-feet frame).
+pub fn forward_steps(n: usize, length: f64, half_width: f64) -> Vec<StepSpec> {
+    (0..n)
+        .map(|i| {
+            let side = (i % 2) as i8;
+            StepSpec {
+                side,
+                x: length * (i + 1) as f64,
+                y: if side == 0 { half_width } else { -half_width },
+                yaw: 0.0,
+            }
+        })
+        .collect()
+}
+
 impl Session {
     /// Start sim (with `sim_args`), estimator and controller on a fresh URL.
     pub fn start(scenario: &str, max_time: f64, sim_args: &[&str]) -> Result<Self> {

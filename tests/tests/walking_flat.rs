@@ -4,7 +4,9 @@
 //! 5 cm and 5° of the plan's.
 
 use anyhow::{ensure, Result};
-use foothold_tests::session::{final_stance, plan_in_mid_feet, stance_error, Session, StepSpec};
+use foothold_tests::session::{
+    final_stance, forward_steps, plan_in_mid_feet, stance_error, Session, StepSpec,
+};
 
 const POS_TOL: f64 = 0.05;
 const YAW_TOL_DEG: f64 = 5.0;
@@ -98,17 +100,7 @@ fn stands_for_20_seconds() -> Result<()> {
 #[test]
 fn walks_ten_steps_forward() -> Result<()> {
     // 0.3 m steps: each step lands 0.3 m ahead of the previous one.
-    let steps: Vec<StepSpec> = (0..10)
-        .map(|i| {
-            let side = (i % 2) as i8;
-            StepSpec {
-                side,
-                x: 0.3 * (i + 1) as f64,
-                y: if side == 0 { HALF_WIDTH } else { -HALF_WIDTH },
-                yaw: 0.0,
-            }
-        })
-        .collect();
+    let steps = forward_steps(10, 0.3, HALF_WIDTH);
     walk("10 steps forward", &steps, 0.6, 0.25, 2.0)
 }
 

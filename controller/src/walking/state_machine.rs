@@ -544,6 +544,24 @@ mod tests {
         ]
     }
 
+    /// An ideal swing foot: it follows the trajectory unloaded and lands, loaded, exactly
+    /// when the planned 0.6 s swing ends. Returns how long this swing has lasted.
+    fn follow_swing(
+        feet: &mut [FootSense; 2],
+        out: &WalkingOutput,
+        swing_start: &mut Option<f64>,
+        t: f64,
+    ) -> Option<f64> {
+        let (side, s) = out.swing?;
+        let t0 = *swing_start.get_or_insert(t);
+        feet[side.index()].fz = 0.0;
+        feet[side.index()].sole_pose.translation.vector = s.position;
+        if t - t0 >= 0.6 - 1e-9 {
+            feet[side.index()].fz = 900.0;
+        }
+        Some(t - t0)
+    }
+
     fn step(side: Side, x: f64, y: f64) -> Footstep {
         Footstep {
             side,
@@ -576,15 +594,9 @@ mod tests {
         while t < 10.0 && !(finished && w.is_standing()) {
             t += dt;
             let out = w.step(t, &feet);
-            if let Some((side, s)) = out.swing {
-                let t0 = *swing_start.get_or_insert(t);
-                feet[side.index()].fz = 0.0;
-                feet[side.index()].sole_pose.translation.vector = s.position;
+            if let Some(elapsed) = follow_swing(&mut feet, &out, &mut swing_start, t) {
                 // ideal landing at the end of the planned swing, never by overrun
-                if t - t0 >= 0.6 - 1e-9 {
-                    assert!(t - t0 < 0.6 + 2.0 * dt, "landing was not detected");
-                    feet[side.index()].fz = 900.0;
-                }
+                assert!(elapsed < 0.6 + 2.0 * dt, "landing was not detected");
             }
             if let Some(step) = out.touchdown {
                 touchdowns.push(step.side);
@@ -663,15 +675,9 @@ mod tests {
         while t < 8.0 {
             t += dt;
             let out = w.step(t, &feet);
-            if let Some((side, s)) = out.swing {
-                let t0 = *swing_start.get_or_insert(t);
-                feet[side.index()].fz = 0.0;
-                feet[side.index()].sole_pose.translation.vector = s.position;
-                if t - t0 >= 0.6 - 1e-9 {
-                    feet[side.index()].fz = 900.0;
-                }
+            if let Some(elapsed) = follow_swing(&mut feet, &out, &mut swing_start, t) {
                 // Stop in the middle of the second swing.
-                if !stopped && out.phase == (Phase::Swing { step: 1 }) && t - t0 > 0.3 {
+                if !stopped && out.phase == (Phase::Swing { step: 1 }) && elapsed > 0.3 {
                     w.request_stop();
                     stopped = true;
                 }
