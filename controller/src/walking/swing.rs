@@ -1,6 +1,8 @@
 //! Swing-foot trajectory: a minimum-jerk (quintic) blend from lift-off to touchdown
 //! in position and orientation, plus a vertical bump of the swing height, so the foot
-//! leaves and lands with zero velocity and acceleration.
+//! leaves and lands with zero velocity and acceleration. On a step up the foot rises
+//! before it moves forward, and on a step down it moves forward before it descends, so
+//! the toe or heel clears the edge of the higher surface.
 
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -18,6 +20,15 @@ pub struct SwingSample {
 /// Fraction of the swing over which the foot turns to its landing orientation.
 pub const ORIENTATION_FRACTION: f64 = 0.7;
 
+/// A height change beyond this makes a step up or down [m].
+pub const STEP_HEIGHT_THRESHOLD: f64 = 0.02;
+/// On a step up, the share of the swing spent rising before the foot moves forward
+/// (mirrored on a step down: the foot stops moving forward that much before landing).
+pub const LIFT_FRACTION: f64 = 0.15;
+/// On a step up, the share of the swing over which the height change is made
+/// (mirrored on a step down).
+pub const RISE_FRACTION: f64 = 0.6;
+
 #[derive(Clone, Copy, Debug)]
 pub struct SwingTrajectory {
     start: Vector3<f64>,
@@ -27,6 +38,9 @@ pub struct SwingTrajectory {
     rotation: Vector3<f64>,
     duration: f64,
     height: f64,
+    /// Phase windows [start, end] of the horizontal motion and of the height change.
+    horizontal_window: [f64; 2],
+    vertical_window: [f64; 2],
 }
 
 /// Minimum-jerk phase s(τ) = 10τ³ - 15τ⁴ + 6τ⁵ and its first two τ-derivatives.
@@ -38,6 +52,13 @@ fn min_jerk(tau: f64) -> (f64, f64, f64) {
         30.0 * t2 - 60.0 * t3 + 30.0 * t3 * t,
         60.0 * t - 180.0 * t2 + 120.0 * t3,
     )
+}
+
+/// `min_jerk` run over the phase window [a, b] instead of [0, 1].
+fn min_jerk_in(tau: f64, [a, b]: [f64; 2]) -> (f64, f64, f64) {
+    let k = 1.0 / (b - a);
+    let (s, ds, dds) = min_jerk((tau - a) * k);
+    (s, ds * k, dds * k * k)
 }
 
 /// Bump b(τ) = 64 τ³ (1-τ)³, peak 1 at τ = 0.5, with zero velocity and acceleration at
@@ -64,6 +85,14 @@ impl SwingTrajectory {
         height: f64,
     ) -> Self {
         let delta = end_orientation * start_orientation.inverse();
+        let rise = end.z - start.z;
+        let (horizontal_window, vertical_window) = if rise > STEP_HEIGHT_THRESHOLD {
+            ([LIFT_FRACTION, 1.0], [0.0, RISE_FRACTION])
+        } else if rise < -STEP_HEIGHT_THRESHOLD {
+            ([0.0, 1.0 - LIFT_FRACTION], [1.0 - RISE_FRACTION, 1.0])
+        } else {
+            ([0.0, 1.0], [0.0, 1.0])
+        };
         Self {
             start,
             end,
@@ -71,6 +100,8 @@ impl SwingTrajectory {
             rotation: delta.scaled_axis(),
             duration: duration.max(1e-3),
             height,
+            horizontal_window,
+            vertical_window,
         }
     }
 
@@ -80,14 +111,16 @@ impl SwingTrajectory {
 
     pub fn sample(&self, t: f64) -> SwingSample {
         let tau = t / self.duration;
-        let (s, ds, dds) = min_jerk(tau);
+        let (h, dh, ddh) = min_jerk_in(tau, self.horizontal_window);
+        let (v, dv, ddv) = min_jerk_in(tau, self.vertical_window);
         let (b, db, ddb) = bump(tau);
         let inv_t = 1.0 / self.duration;
+        let d = self.end - self.start;
+        let (horizontal, vertical) = (Vector3::new(d.x, d.y, 0.0), Vector3::z() * d.z);
         let up = Vector3::z() * self.height;
-        let delta = self.end - self.start;
-        let position = self.start + delta * s + up * b;
-        let velocity = (delta * ds + up * db) * inv_t;
-        let acceleration = (delta * dds + up * ddb) * (inv_t * inv_t);
+        let position = self.start + horizontal * h + vertical * v + up * b;
+        let velocity = (horizontal * dh + vertical * dv + up * db) * inv_t;
+        let acceleration = (horizontal * ddh + vertical * ddv + up * ddb) * (inv_t * inv_t);
         // The foot turns over the first ORIENTATION_FRACTION of the swing, so that it
         // has its landing orientation before touchdown can be detected.
         let k = 1.0 / ORIENTATION_FRACTION;
@@ -138,16 +171,79 @@ mod tests {
         let turned = tr.sample(0.6 * ORIENTATION_FRACTION);
         assert!((turned.orientation.euler_angles().2 - 0.4).abs() < 1e-12);
         assert!(turned.angular_velocity.norm() < 1e-12);
-        // mid-swing clears the straight line by the swing height
+    }
+
+    #[test]
+    fn level_swing_clears_the_straight_line_by_the_swing_height() {
+        let q = UnitQuaternion::identity();
+        let tr = SwingTrajectory::new(
+            Vector3::zeros(),
+            q,
+            Vector3::new(0.3, 0.0, 0.01),
+            q,
+            0.6,
+            0.1,
+        );
         let mid = tr.sample(0.3);
-        assert!((mid.position.z - (0.025 + 0.1)).abs() < 1e-12);
+        assert!((mid.position.z - (0.005 + 0.1)).abs() < 1e-12);
+        assert!((mid.position.x - 0.15).abs() < 1e-12);
+    }
+
+    /// A step up 6 cm onto a block whose face is 3 cm ahead of the toe: the toe must be
+    /// above the block's top before it reaches the face, with room for tracking lag.
+    #[test]
+    fn step_up_rises_before_moving_forward_and_step_down_mirrors_it() {
+        let q = UnitQuaternion::identity();
+        let up = SwingTrajectory::new(
+            Vector3::zeros(),
+            q,
+            Vector3::new(0.35, 0.0, 0.06),
+            q,
+            0.6,
+            0.1,
+        );
+        let n = 600;
+        let first_over = (0..=n)
+            .map(|k| up.sample(0.6 * k as f64 / n as f64).position)
+            .find(|p| p.x >= 0.03)
+            .unwrap();
+        assert!(
+            first_over.z > 0.06 + 0.03,
+            "toe at the face only {:.3} m up",
+            first_over.z
+        );
+        let down = SwingTrajectory::new(
+            Vector3::new(0.35, 0.0, 0.06),
+            q,
+            Vector3::zeros(),
+            q,
+            0.6,
+            0.1,
+        );
+        for k in 0..=n {
+            let t = 0.6 * k as f64 / n as f64;
+            let (a, b) = (up.sample(t).position, down.sample(0.6 - t).position);
+            assert!(
+                (a - b).norm() < 1e-12,
+                "the step down is not the step up reversed"
+            );
+        }
     }
 
     #[test]
     fn derivatives_match_finite_differences() {
         let tr = traj();
         let h = 1e-6;
-        for k in 1..12 {
+        let q = UnitQuaternion::identity();
+        let down = SwingTrajectory::new(
+            Vector3::new(0.3, 0.0, 0.06),
+            q,
+            Vector3::zeros(),
+            q,
+            0.6,
+            0.1,
+        );
+        for (tr, k) in (1..12).map(|k| (&tr, k)).chain((1..12).map(|k| (&down, k))) {
             let t = k as f64 * 0.05;
             let s = tr.sample(t);
             let (p, m) = (tr.sample(t + h), tr.sample(t - h));
