@@ -20,7 +20,7 @@ use crate::walking::{
 use crate::wbc::{MomentumWeight, WbcError, WbcSettings};
 use crate::whole_body::{Kinematics, WholeBodyController, WholeBodyDesired, WholeBodyGains};
 use model::atlas::{CONTACT_POINTS_SOLE, NUM_JOINTS};
-use nalgebra::{Isometry3, Point3, Vector2, Vector3};
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -526,10 +526,20 @@ impl ControllerCore {
                 cop_desired[side] = None;
             }
         }
+        let foot_flat = [0, 1].map(|side| {
+            let hinge = matches!(
+                self.footholds[side].kind(),
+                FootholdKind::Line | FootholdKind::Point
+            );
+            (hinge && out.in_contact[side]).then(|| {
+                UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_of(&walking.planted()[side]))
+            })
+        });
         let desired = WholeBodyDesired {
             in_contact: out.in_contact,
             contact_points_sole: contact_points,
             cop_desired_sole: cop_desired,
+            foot_flat,
             swing: out.swing,
             momentum_rate_xy: cmp.linear_momentum_rate.xy(),
             momentum_weight: if lunging {

@@ -38,6 +38,10 @@ pub struct WholeBodyGains {
     pub swing_kd_angular: f64,
     /// Damping of a support foot's residual motion [1/s].
     pub support_kd: f64,
+    /// Foot flat (DESIGN §4 step 7): orientation PD of a support foot on a line or
+    /// point, which is a hinge the contact forces cannot hold.
+    pub foot_flat_kp: f64,
+    pub foot_flat_kd: f64,
     pub pelvis_kp: f64,
     pub pelvis_kd: f64,
     pub chest_kp: f64,
@@ -66,6 +70,8 @@ impl Default for WholeBodyGains {
             swing_kp_angular: 100.0,
             swing_kd_angular: 20.0,
             support_kd: 10.0,
+            foot_flat_kp: 200.0,
+            foot_flat_kd: 28.0,
             pelvis_kp: 100.0,
             pelvis_kd: 20.0,
             chest_kp: 100.0,
@@ -125,6 +131,8 @@ pub struct WholeBodyDesired {
     /// The 4 contact points of each foot (sole frame).
     pub contact_points_sole: [[Vector2<f64>; 4]; 2],
     pub cop_desired_sole: [Option<Vector2<f64>>; 2],
+    /// Orientation a support foot is held at (foot flat), when its foothold cannot hold it.
+    pub foot_flat: [Option<UnitQuaternion<f64>>; 2],
     pub swing: Option<(Side, SwingSample)>,
     /// Desired linear momentum rate, x and y from the CMP law [N]; z from the height law.
     pub momentum_rate_xy: Vector2<f64>,
@@ -418,6 +426,19 @@ impl WholeBodyController {
                 for r in 0..6 {
                     task.desired[r] = -g.support_kd * v[r] - self.jdot_v[side][r];
                 }
+                // On a line or a point it would roll: hold it flat.
+                if let Some(flat) = desired.foot_flat[side] {
+                    let m = self.data.o_m_f[self.sole_frames[side]];
+                    let err = rotation_error(
+                        &flat.to_rotation_matrix(),
+                        &Rotation3::from_matrix_unchecked(m.rot),
+                    );
+                    for r in 0..3 {
+                        task.desired[3 + r] = g.foot_flat_kp * err[r]
+                            - g.foot_flat_kd * v[3 + r]
+                            - self.jdot_v[side][3 + r];
+                    }
+                }
                 task.active = desired.in_contact[side];
             }
         }
@@ -593,6 +614,69 @@ fn rotation_error(desired: &Rotation3<f64>, actual: &Rotation3<f64>) -> Vector3<
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::polygon::ConvexPolygon;
+    use crate::robot_state::FootForce;
+
+    /// Atlas standing level with its left sole rolled `roll` rad at the ankle, on a line
+    /// along the sole's x axis; the QP's roll acceleration of that ankle, with the foot
+    /// flat objective on or off.
+    fn left_ankle_roll_acceleration(roll: f64, foot_flat: bool) -> f64 {
+        let joint = |n: &str| JOINT_NAMES.iter().position(|x| *x == n).expect("joint");
+        let mut state = RobotState::new();
+        state.q[2] = 0.93;
+        state.q[6] = 1.0;
+        for side in ["l", "r"] {
+            for (j, v) in [("hpy", -0.15), ("kny", 0.3), ("aky", -0.15)] {
+                state.q[7 + joint(&format!("{side}_leg_{j}"))] = v;
+            }
+        }
+        state.q[7 + joint("l_leg_akx")] = roll;
+        state.feet = [FootForce {
+            fz: 900.0,
+            cop_sole: Some(Vector2::zeros()),
+        }; 2];
+        let mut wb =
+            WholeBodyController::new(WholeBodyGains::default(), WbcSettings::default()).unwrap();
+        let kin = wb.update_kinematics(&state).unwrap();
+        let line = crate::foothold::contact_points::contact_points(&ConvexPolygon::hull(&[
+            Vector2::new(-0.09, 0.0),
+            Vector2::new(0.13, 0.0),
+        ]));
+        let sole = [[0.13, 0.06], [-0.09, 0.06], [-0.09, -0.06], [0.13, -0.06]]
+            .map(|[x, y]| Vector2::new(x, y));
+        let level =
+            UnitQuaternion::from_euler_angles(0.0, 0.0, kin.sole_pose[0].rotation.euler_angles().2);
+        let desired = WholeBodyDesired {
+            in_contact: [true, true],
+            contact_points_sole: [line, sole],
+            cop_desired_sole: [None; 2],
+            foot_flat: [foot_flat.then_some(level), None],
+            swing: None,
+            momentum_rate_xy: Vector2::zeros(),
+            momentum_weight: MomentumWeight::Normal,
+            com_height: kin.com.z,
+            yaw: 0.0,
+        };
+        wb.solve(&state, &desired).unwrap().vdot_joints[joint("l_leg_akx")]
+    }
+
+    /// DESIGN §4 step 7: a support foot rolled on a line is turned back level by the foot
+    /// flat objective; without it the support task only damps the roll's velocity.
+    #[test]
+    fn foot_flat_turns_a_rolled_support_foot_back_level() {
+        let roll = 0.1;
+        let with = left_ankle_roll_acceleration(roll, true);
+        let without = left_ankle_roll_acceleration(roll, false);
+        eprintln!(
+            "ankle roll acceleration: {with:.2} rad/s^2 with foot flat, {without:.2} without"
+        );
+        // kp 200 on 0.1 rad asks for about -20 rad/s^2
+        assert!(with < -10.0, "foot flat gave {with} rad/s^2");
+        assert!(
+            without.abs() < 0.2 * with.abs(),
+            "without foot flat: {without} rad/s^2"
+        );
+    }
 
     /// A rounding-level non-orthonormal near-identity rotation (trace just past 3) must
     /// give a small finite error, not NaN.
