@@ -428,10 +428,12 @@ impl ControllerCore {
             FootSense {
                 sole_pose: kin.sole_pose[0],
                 fz: state.feet[0].fz,
+                exploring: self.footholds[0].is_exploring(),
             },
             FootSense {
                 sole_pose: kin.sole_pose[1],
                 fz: state.feet[1].fz,
+                exploring: self.footholds[1].is_exploring(),
             },
         ];
         if self.walking.is_none() {
@@ -454,7 +456,8 @@ impl ControllerCore {
             ));
         }
         let walking = self.walking.as_mut().expect("initialised above");
-        let out = walking.step(time, &feet);
+        let icp_measured = kin.com.xy() + kin.com_velocity.xy() / self.settings.walking.omega0;
+        let out = walking.step(time, &feet, Some(icp_measured));
         if let Some(step) = out.touchdown {
             let expected =
                 (!step.foothold.is_empty()).then_some((&step.foothold, step.foothold_kind));

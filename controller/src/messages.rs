@@ -213,6 +213,7 @@ fn state_code(core: &ControllerCore) -> (i8, &'static str) {
         Some(Phase::Standing) => (controller_status_t::STATE_STANDING, "standing"),
         Some(Phase::Transfer { .. }) => (controller_status_t::STATE_TRANSFER, "transfer"),
         Some(Phase::Swing { .. }) => (controller_status_t::STATE_SWING, "swing"),
+        Some(Phase::Explore { .. }) => (controller_status_t::STATE_EXPLORE, "explore"),
         Some(Phase::ToStanding) => (controller_status_t::STATE_TO_STANDING, "to_standing"),
     }
 }
@@ -240,7 +241,7 @@ pub fn fill_status(
     msg.plan_id = core.plan_id();
     let (step_index, num_steps) = match core.walking() {
         Some(w) => match w.phase() {
-            Phase::Transfer { step } | Phase::Swing { step } => {
+            Phase::Transfer { step } | Phase::Swing { step } | Phase::Explore { step } => {
                 (step as i32, w.steps().len() as i32)
             }
             _ => (-1, w.steps().len() as i32),

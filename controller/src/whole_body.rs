@@ -519,6 +519,48 @@ impl WholeBodyController {
         }
         let dt = self.qp.settings().dt;
         let sol: &WbcSolution = self.qp.solve(&self.input)?;
+        if std::env::var_os("SWINGDBG").is_some() {
+            if let Some((sd, _)) = desired.swing {
+                let i = sd.index();
+                let t = &self.input.tasks[TASK_FOOT[i]];
+                let a = &t.jacobian * &sol.qp.vdot;
+                let o = 1 - i;
+                let ao = &self.jac[o] * &sol.qp.vdot;
+                let hz: f64 = (self.data.ag.row(2) * &sol.qp.vdot)[0] + self.data.dag_v[2];
+                let lim = atlas::joint_limits(&self.model);
+                for j in 0..NUM_JOINTS {
+                    let (q, qd) = (state.q[7 + j], state.v[6 + j]);
+                    let near = (q - lim[j].lower) < 0.02 || (lim[j].upper - q) < 0.02;
+                    if near {
+                        eprintln!(
+                            "QPDBG   joint {} q {:.3} [{:.2},{:.2}] qd {:.2} vdot {:.1}",
+                            JOINT_NAMES[j],
+                            q,
+                            lim[j].lower,
+                            lim[j].upper,
+                            qd,
+                            sol.qp.vdot[6 + j]
+                        );
+                    }
+                }
+                let mut costs = String::new();
+                for (k, t) in self.input.tasks.iter().enumerate() {
+                    if !t.active {
+                        continue;
+                    }
+                    let e = &t.jacobian * &sol.qp.vdot - &t.desired;
+                    let c: f64 = (0..e.len()).map(|r| t.weight[r] * e[r] * e[r]).sum();
+                    costs += &format!(" task{k}:{c:.1}");
+                }
+                let mut pc = 0.0;
+                for i in 0..self.model.nv {
+                    let e = sol.qp.vdot[i] - self.input.posture_desired[i];
+                    pc += self.input.posture_weight[i] * e * e;
+                }
+                eprintln!("QPDBG t={:.3} costs{} posture:{:.1}", state.time, costs, pc);
+                eprintln!("QPDBG t={:.3} swing z des {:.2} got {:.2} x des {:.2} got {:.2} | stance lin acc ({:.2},{:.2},{:.2}) ang ({:.2},{:.2},{:.2}) | hz des {:.0} got {:.0} | fz {:.0}", state.time, t.desired[2], a[2], t.desired[0], a[0], ao[0]+self.jdot_v[o][0], ao[1]+self.jdot_v[o][1], ao[2]+self.jdot_v[o][2], ao[3], ao[4], ao[5], self.input.momentum_rate_linear_desired.z, hz, sol.feet[o].normal_force);
+            }
+        }
         // Inverse dynamics with the sole wrenches [force; torque about the sole origin].
         let mut wrench = [[0.0; 6]; 2];
         for side in 0..2 {

@@ -8,8 +8,8 @@
 // Per-foot loops index several parallel [left, right] arrays at once.
 #![allow(clippy::needless_range_loop)]
 
-use super::footstep::{Footstep, Side};
-use super::swing::{SwingSample, SwingTrajectory};
+use super::footstep::{FootholdKind, Footstep, Side};
+use super::swing::{SwingSample, SwingTrajectory, STEP_HEIGHT_THRESHOLD};
 use crate::balance::icp_plan::{CmpSegment, IcpPlan, IcpReference, MAX_SEGMENTS};
 use crate::polygon::{ConvexPolygon, MAX_VERTICES};
 use nalgebra::{Isometry3, Point3, Vector2, Vector3};
@@ -44,6 +44,24 @@ pub struct WalkingSettings {
     pub stop_cmp_lead: f64,
     /// Upper bound of that way back [s].
     pub max_stop_transfer_time: f64,
+    /// While a new foothold is explored (DESIGN §4: "keep the weight on the stance foot
+    /// and explore before shifting"), the CMP holds this fraction of the way from the
+    /// trailing foot to the new one, so the new foot carries part of the weight and
+    /// rotates when its CoP is asked past an edge.
+    pub explore_load_fraction: f64,
+    /// The exploration hold lasts at least this long, and is cut off after the maximum
+    /// if exploration has not ended [s].
+    pub min_explore_time: f64,
+    pub max_explore_time: f64,
+    /// Before lifting a foot off a line or point stance, the weight shift waits (at most
+    /// `max_settle_time`, the ICP reference held still) until the ICP is this close to
+    /// its reference [m]: on a line nothing but the next step can correct it across.
+    pub settle_tolerance: f64,
+    pub max_settle_time: f64,
+    /// Shortest weight shift before a swing that steps up or down [s]. With 0.25 s the
+    /// lateral shift was still saturating the stance ankle's roll at lift-off, and the
+    /// foot, with no CoP left to lift it, caught the face of a 6 cm block.
+    pub step_height_transfer_time: f64,
 }
 
 impl Default for WalkingSettings {
@@ -59,6 +77,12 @@ impl Default for WalkingSettings {
             cmp_ankle_box: None,
             stop_cmp_lead: 0.03,
             max_stop_transfer_time: 3.0,
+            explore_load_fraction: 0.5,
+            min_explore_time: 0.3,
+            max_explore_time: 8.0,
+            step_height_transfer_time: 0.5,
+            settle_tolerance: 0.01,
+            max_settle_time: 0.5,
         }
     }
 }
@@ -66,8 +90,17 @@ impl Default for WalkingSettings {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
     Standing,
-    Transfer { step: usize },
-    Swing { step: usize },
+    Transfer {
+        step: usize,
+    },
+    Swing {
+        step: usize,
+    },
+    /// Double support after a touchdown that asked for exploration: the new foothold is
+    /// explored before the weight shifts for `step`.
+    Explore {
+        step: usize,
+    },
     ToStanding,
 }
 
@@ -78,6 +111,8 @@ pub struct FootSense {
     pub sole_pose: Isometry3<f64>,
     /// Measured normal force [N].
     pub fz: f64,
+    /// Its foothold is being explored (the foothold estimator's exploration is running).
+    pub exploring: bool,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -111,6 +146,8 @@ pub struct Walking {
     /// Where each foot is planted (world) and its foothold (sole frame).
     planted: [Isometry3<f64>; 2],
     footholds: [ConvexPolygon; 2],
+    /// What each planted foot's foothold is (the plan's kind; full at the start).
+    foothold_kinds: [FootholdKind; 2],
     stop_requested: bool,
     /// How long the current to-standing phase lasts [s].
     to_standing_time: f64,
@@ -137,6 +174,7 @@ impl Walking {
             swing: None,
             planted,
             footholds,
+            foothold_kinds: [FootholdKind::Full; 2],
             stop_requested: false,
             to_standing_time: settings.final_transfer_time,
         }
@@ -177,6 +215,16 @@ impl Walking {
         if self.phase != Phase::Standing || steps.is_empty() {
             return false;
         }
+        let mut steps = steps;
+        let mut feet = self.planted;
+        for s in steps.iter_mut() {
+            let from = &mut feet[s.side.index()];
+            let rise = s.sole_pose.translation.z - from.translation.z;
+            if rise.abs() > STEP_HEIGHT_THRESHOLD {
+                s.transfer_time = s.transfer_time.max(self.settings.step_height_transfer_time);
+            }
+            *from = s.sole_pose;
+        }
         self.steps = steps;
         self.stop_requested = false;
         self.begin_transfer(0, time);
@@ -200,6 +248,39 @@ impl Walking {
         self.phase_start = time;
         self.plan_start = time;
         self.icp_plan = self.plan_from(step, start_cmp);
+    }
+
+    /// Hold the CMP part way onto the foot that landed for `step - 1` while its foothold
+    /// is explored, then go on with `step`.
+    fn begin_explore(&mut self, step: usize, time: f64) {
+        let landed = &self.steps[step - 1];
+        let (new, trailing) = (landed.side.index(), landed.side.other().index());
+        let ankle_box = self.settings.cmp_ankle_box;
+        let c_trailing = cmp_point(
+            &self.planted[trailing],
+            &self.footholds[trailing],
+            ankle_box,
+        );
+        let c_new = cmp_point(&self.planted[new], &self.footholds[new], ankle_box);
+        let hold = c_trailing + (c_new - c_trailing) * self.settings.explore_load_fraction;
+        let start = self.cmp_now(time);
+        let segments = [
+            CmpSegment {
+                start,
+                end: hold,
+                duration: landed.transfer_time.max(0.1),
+            },
+            CmpSegment {
+                start: hold,
+                end: hold,
+                duration: self.settings.max_explore_time + 1.0,
+            },
+        ];
+        self.phase = Phase::Explore { step };
+        self.phase_start = time;
+        self.plan_start = time;
+        self.icp_plan = IcpPlan::new(self.settings.omega0, &segments)
+            .unwrap_or_else(|_| hold_at(self.settings.omega0, hold));
     }
 
     fn begin_to_standing(&mut self, time: f64) {
@@ -283,6 +364,9 @@ impl Walking {
     /// the next transfer.
     fn plan_time(&self, time: f64) -> f64 {
         match self.phase {
+            Phase::Transfer { step } => {
+                (time - self.plan_start).min(self.steps[step].transfer_time)
+            }
             Phase::Swing { step } => {
                 let s = &self.steps[step];
                 (time - self.plan_start).min(s.transfer_time + s.swing_time)
@@ -352,17 +436,33 @@ impl Walking {
         ConvexPolygon::hull(&pts[..n])
     }
 
-    /// Advance one tick.
-    pub fn step(&mut self, time: f64, feet: &[FootSense; 2]) -> WalkingOutput {
+    /// Advance one tick. `icp` is the measured ICP (world x, y), if known.
+    pub fn step(
+        &mut self,
+        time: f64,
+        feet: &[FootSense; 2],
+        icp: Option<Vector2<f64>>,
+    ) -> WalkingOutput {
         let mut touchdown = None;
         let mut plan_finished = false;
         let t_phase = time - self.phase_start;
         match self.phase {
             Phase::Standing => {}
             Phase::Transfer { step } => {
+                let s = &self.steps[step];
+                let poor_stance = matches!(
+                    self.foothold_kinds[s.side.other().index()],
+                    FootholdKind::Line | FootholdKind::Point
+                );
+                let settled = !poor_stance
+                    || t_phase >= s.transfer_time + self.settings.max_settle_time
+                    || icp.is_none_or(|icp| {
+                        let reference = self.icp_plan.evaluate(self.plan_time(time)).icp;
+                        (icp - reference).norm() <= self.settings.settle_tolerance
+                    });
                 if self.stop_requested {
                     self.begin_to_standing(time);
-                } else if t_phase >= self.steps[step].transfer_time {
+                } else if t_phase >= s.transfer_time && settled {
                     let s = &self.steps[step];
                     let lift = feet[s.side.index()].sole_pose;
                     self.swing = Some(SwingTrajectory::new(
@@ -373,6 +473,8 @@ impl Walking {
                         s.swing_time,
                         s.swing_height,
                     ));
+                    // the plan resumes where settling held it
+                    self.plan_start += t_phase - s.transfer_time;
                     self.phase = Phase::Swing { step };
                     self.phase_start = time;
                 }
@@ -387,12 +489,26 @@ impl Walking {
                     self.swing = None;
                     self.planted[s.side.index()] = feet[s.side.index()].sole_pose;
                     self.footholds[s.side.index()] = s.foothold;
+                    self.foothold_kinds[s.side.index()] = s.foothold_kind;
                     if step + 1 < self.steps.len() && !self.stop_requested {
-                        self.begin_transfer(step + 1, time);
+                        if s.explore {
+                            self.begin_explore(step + 1, time);
+                        } else {
+                            self.begin_transfer(step + 1, time);
+                        }
                     } else {
                         plan_finished = step + 1 >= self.steps.len();
                         self.begin_to_standing(time);
                     }
+                }
+            }
+            Phase::Explore { step } => {
+                let landed = self.steps[step - 1].side.index();
+                let explored = t_phase >= self.settings.min_explore_time && !feet[landed].exploring;
+                if self.stop_requested {
+                    self.begin_to_standing(time);
+                } else if explored || t_phase >= self.settings.max_explore_time {
+                    self.begin_transfer(step, time);
                 }
             }
             Phase::ToStanding => {
@@ -431,9 +547,16 @@ impl Walking {
             _ => ([true, true], None),
         };
 
-        let icp = self.icp_plan.evaluate(self.plan_time(time));
+        let mut icp = self.icp_plan.evaluate(self.plan_time(time));
+        if let Phase::Transfer { step } = self.phase {
+            if time - self.plan_start > self.steps[step].transfer_time {
+                // settling: the reference holds still
+                icp.icp_velocity = Vector2::zeros();
+                icp.cmp = icp.icp;
+            }
+        }
         let motion_direction = match self.phase {
-            Phase::Transfer { step } | Phase::Swing { step } => {
+            Phase::Transfer { step } | Phase::Swing { step } | Phase::Explore { step } => {
                 let s = &self.steps[step];
                 let d = s.sole_pose.translation.vector.xy()
                     - self.planted[s.side.index()].translation.vector.xy();
@@ -446,7 +569,9 @@ impl Walking {
             _ => Vector2::zeros(),
         };
         let next_foothold = match self.phase {
-            Phase::Transfer { step } | Phase::Swing { step } => foothold_world(&self.steps[step]),
+            Phase::Transfer { step } | Phase::Swing { step } | Phase::Explore { step } => {
+                foothold_world(&self.steps[step])
+            }
             _ => ConvexPolygon::default(),
         };
         WalkingOutput {
@@ -536,10 +661,12 @@ mod tests {
             FootSense {
                 sole_pose: pose(0.0, 0.12),
                 fz: 900.0,
+                exploring: false,
             },
             FootSense {
                 sole_pose: pose(0.0, -0.12),
                 fz: 900.0,
+                exploring: false,
             },
         ]
     }
@@ -593,7 +720,7 @@ mod tests {
         let mut swing_start: Option<f64> = None;
         while t < 10.0 && !(finished && w.is_standing()) {
             t += dt;
-            let out = w.step(t, &feet);
+            let out = w.step(t, &feet, None);
             if let Some(elapsed) = follow_swing(&mut feet, &out, &mut swing_start, t) {
                 // ideal landing at the end of the planned swing, never by overrun
                 assert!(elapsed < 0.6 + 2.0 * dt, "landing was not detected");
@@ -619,10 +746,12 @@ mod tests {
             FootSense {
                 sole_pose: pose(0.0, 0.12),
                 fz: 900.0,
+                exploring: false,
             },
             FootSense {
                 sole_pose: pose(0.0, -0.12),
                 fz: 0.0,
+                exploring: false,
             },
         ];
         let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
@@ -630,7 +759,7 @@ mod tests {
         let mut t = 0.0;
         while t < 0.84 {
             t += 1e-3;
-            let out = w.step(t, &feet);
+            let out = w.step(t, &feet, None);
             if matches!(out.phase, Phase::Swing { .. }) {
                 // the desired CMP sits on the stance foothold
                 assert!(out.support_polygon.signed_distance(&out.icp.cmp) <= 1e-9);
@@ -647,7 +776,7 @@ mod tests {
             0.0,
         );
         w.request_stop();
-        let out = w.step(0.001, &feet);
+        let out = w.step(0.001, &feet, None);
         assert_eq!(out.phase, Phase::ToStanding);
         assert!(out.swing.is_none());
     }
@@ -674,7 +803,7 @@ mod tests {
         let mut swing_start = None;
         while t < 8.0 {
             t += dt;
-            let out = w.step(t, &feet);
+            let out = w.step(t, &feet, None);
             if let Some(elapsed) = follow_swing(&mut feet, &out, &mut swing_start, t) {
                 // Stop in the middle of the second swing.
                 if !stopped && out.phase == (Phase::Swing { step: 1 }) && elapsed > 0.3 {
@@ -696,7 +825,7 @@ mod tests {
         assert!((mid.x - 0.45).abs() < 1e-9, "stopped where {mid:?}");
         // At 1 kHz a continuous reference moves well under a millimetre a tick.
         assert!(largest_jump < 1e-3, "ICP reference jumped {largest_jump} m");
-        let end = w.step(t + dt, &feet);
+        let end = w.step(t + dt, &feet, None);
         let rest = midpoint(w.planted(), w.footholds(), None);
         assert!((end.icp.icp - rest).norm() < 1e-6);
         assert!(end.icp.icp_velocity.norm() < 1e-9);
