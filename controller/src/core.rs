@@ -543,6 +543,7 @@ impl ControllerCore {
             contact_points_sole: contact_points,
             cop_desired_sole: cop_desired,
             foot_flat,
+            poor_stance: foot_flat.iter().any(|f| f.is_some()),
             swing: out.swing,
             momentum_rate_xy: cmp.linear_momentum_rate.xy(),
             momentum_weight: if lunging {

@@ -38,6 +38,10 @@ pub struct WholeBodyGains {
     pub swing_kd_angular: f64,
     /// Damping of a support foot's residual motion [1/s].
     pub support_kd: f64,
+    /// On a line or point stance, the pelvis and chest roll and pitch weights are scaled
+    /// by this: the upper body then supplies the angular momentum the CoP cannot, instead
+    /// of the swing leg (which trailed its trajectory and caught the next block).
+    pub poor_stance_torso_weight_scale: f64,
     /// Foot flat (DESIGN §4 step 7): orientation PD of a support foot on a line or
     /// point, which is a hinge the contact forces cannot hold.
     pub foot_flat_kp: f64,
@@ -70,6 +74,7 @@ impl Default for WholeBodyGains {
             swing_kp_angular: 100.0,
             swing_kd_angular: 20.0,
             support_kd: 10.0,
+            poor_stance_torso_weight_scale: 0.1,
             foot_flat_kp: 200.0,
             foot_flat_kd: 28.0,
             pelvis_kp: 100.0,
@@ -133,6 +138,8 @@ pub struct WholeBodyDesired {
     pub cop_desired_sole: [Option<Vector2<f64>>; 2],
     /// Orientation a support foot is held at (foot flat), when its foothold cannot hold it.
     pub foot_flat: [Option<UnitQuaternion<f64>>; 2],
+    /// A foot in contact stands on a line or a point: the torso may roll and pitch more.
+    pub poor_stance: bool,
     pub swing: Option<(Side, SwingSample)>,
     /// Desired linear momentum rate, x and y from the CMP law [N]; z from the height law.
     pub momentum_rate_xy: Vector2<f64>,
@@ -361,6 +368,7 @@ impl WholeBodyController {
         yaw: f64,
         kp: f64,
         kd: f64,
+        poor_stance: bool,
         state: &RobotState,
     ) {
         let frame = if jac == 2 {
@@ -372,8 +380,21 @@ impl WholeBodyController {
         let r_d = Rotation3::from_euler_angles(0.0, 0.0, yaw);
         let error = rotation_error(&r_d, &Rotation3::from_matrix_unchecked(r));
         let w = self.jac[jac].fixed_rows::<3>(3) * &state.v;
+        let settings = self.qp.settings();
+        let nominal = if jac == 2 {
+            settings.pelvis_orientation_weight
+        } else {
+            settings.chest_orientation_weight
+        };
         let t = &mut self.input.tasks[task];
         t.active = true;
+        for row in 0..3 {
+            t.weight[row] = if poor_stance && row < 2 {
+                nominal[row] * self.gains.poor_stance_torso_weight_scale
+            } else {
+                nominal[row]
+            };
+        }
         for row in 0..3 {
             for c in 0..self.model.nv {
                 t.jacobian[(row, c)] = self.jac[jac][(3 + row, c)];
@@ -477,8 +498,9 @@ impl WholeBodyController {
             self.gains.chest_kp,
             self.gains.chest_kd,
         );
-        self.orientation_task(TASK_PELVIS, 2, desired.yaw, pkp, pkd, state);
-        self.orientation_task(TASK_CHEST, 3, desired.yaw, ckp, ckd, state);
+        let poor = desired.poor_stance;
+        self.orientation_task(TASK_PELVIS, 2, desired.yaw, pkp, pkd, poor, state);
+        self.orientation_task(TASK_CHEST, 3, desired.yaw, ckp, ckd, poor, state);
         // Posture of the arms and neck.
         let w_posture = self.qp.settings().posture_weight;
         for j in 0..NUM_JOINTS {
@@ -519,48 +541,6 @@ impl WholeBodyController {
         }
         let dt = self.qp.settings().dt;
         let sol: &WbcSolution = self.qp.solve(&self.input)?;
-        if std::env::var_os("SWINGDBG").is_some() {
-            if let Some((sd, _)) = desired.swing {
-                let i = sd.index();
-                let t = &self.input.tasks[TASK_FOOT[i]];
-                let a = &t.jacobian * &sol.qp.vdot;
-                let o = 1 - i;
-                let ao = &self.jac[o] * &sol.qp.vdot;
-                let hz: f64 = (self.data.ag.row(2) * &sol.qp.vdot)[0] + self.data.dag_v[2];
-                let lim = atlas::joint_limits(&self.model);
-                for j in 0..NUM_JOINTS {
-                    let (q, qd) = (state.q[7 + j], state.v[6 + j]);
-                    let near = (q - lim[j].lower) < 0.02 || (lim[j].upper - q) < 0.02;
-                    if near {
-                        eprintln!(
-                            "QPDBG   joint {} q {:.3} [{:.2},{:.2}] qd {:.2} vdot {:.1}",
-                            JOINT_NAMES[j],
-                            q,
-                            lim[j].lower,
-                            lim[j].upper,
-                            qd,
-                            sol.qp.vdot[6 + j]
-                        );
-                    }
-                }
-                let mut costs = String::new();
-                for (k, t) in self.input.tasks.iter().enumerate() {
-                    if !t.active {
-                        continue;
-                    }
-                    let e = &t.jacobian * &sol.qp.vdot - &t.desired;
-                    let c: f64 = (0..e.len()).map(|r| t.weight[r] * e[r] * e[r]).sum();
-                    costs += &format!(" task{k}:{c:.1}");
-                }
-                let mut pc = 0.0;
-                for i in 0..self.model.nv {
-                    let e = sol.qp.vdot[i] - self.input.posture_desired[i];
-                    pc += self.input.posture_weight[i] * e * e;
-                }
-                eprintln!("QPDBG t={:.3} costs{} posture:{:.1}", state.time, costs, pc);
-                eprintln!("QPDBG t={:.3} swing z des {:.2} got {:.2} x des {:.2} got {:.2} | stance lin acc ({:.2},{:.2},{:.2}) ang ({:.2},{:.2},{:.2}) | hz des {:.0} got {:.0} | fz {:.0}", state.time, t.desired[2], a[2], t.desired[0], a[0], ao[0]+self.jdot_v[o][0], ao[1]+self.jdot_v[o][1], ao[2]+self.jdot_v[o][2], ao[3], ao[4], ao[5], self.input.momentum_rate_linear_desired.z, hz, sol.feet[o].normal_force);
-            }
-        }
         // Inverse dynamics with the sole wrenches [force; torque about the sole origin].
         let mut wrench = [[0.0; 6]; 2];
         for side in 0..2 {
@@ -693,6 +673,7 @@ mod tests {
             contact_points_sole: [line, sole],
             cop_desired_sole: [None; 2],
             foot_flat: [foot_flat.then_some(level), None],
+            poor_stance: false,
             swing: None,
             momentum_rate_xy: Vector2::zeros(),
             momentum_weight: MomentumWeight::Normal,

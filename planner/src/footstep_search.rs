@@ -324,6 +324,18 @@ impl FootstepSearch<'_> {
                     rejections.reach += 1;
                     continue;
                 }
+                let poor = |k: scenario::FootholdKind| {
+                    matches!(
+                        k,
+                        scenario::FootholdKind::Line | scenario::FootholdKind::Point
+                    )
+                };
+                if (poor(exps[n.exp].region.kind) || poor(e.region.kind))
+                    && stance.relative(&pose).0 > p.max_poor_step_length + 1e-9
+                {
+                    rejections.reach += 1;
+                    continue;
+                }
                 if double_support_ok(&exps[n.exp].polygon_world, &e.polygon_world, p).is_err() {
                     rejections.support += 1;
                     continue;

@@ -184,21 +184,25 @@ fn an_exhausted_time_budget_gives_the_best_partial_plan() {
 
 #[test]
 fn max_steps_gives_a_partial_plan_that_gets_closer() {
-    // `lines` takes 9 steps; the distance alone allows 8.
+    // One step fewer than the full plan of `lines` takes.
     let s = scenario::embedded("lines").unwrap();
     let req = request_for_scenario(&s, 1).unwrap();
+    let full = plan(&req, &s.geometry(), &PlannerParameters::default());
+    assert_eq!(full.status, PlanStatus::Ok, "{}", full.reason);
+    let n = full.steps.len() - 1;
     let params = PlannerParameters {
-        max_steps: 8,
+        max_steps: n,
         ..Default::default()
     };
     let p = plan(&req, &s.geometry(), &params);
     assert_eq!(p.status, PlanStatus::Partial, "{}", p.reason);
     assert!(p.reason.contains("max_steps"), "{}", p.reason);
-    assert!(!p.steps.is_empty() && p.steps.len() <= 8);
+    assert!(!p.steps.is_empty() && p.steps.len() <= n);
     let x_last = p.steps.last().unwrap().pose.x;
+    let goal_x = s.goal.unwrap().x;
     assert!(
-        x_last > 2.0,
-        "the partial plan walks towards the goal: {x_last}"
+        x_last > 0.75 * goal_x,
+        "the partial plan walks towards the goal at x {goal_x}: {x_last}"
     );
     // A goal the distance alone rules out is refused at once.
     let p = plan(

@@ -365,7 +365,22 @@ pub fn support_region_at(
                 ext.center[1] + u * ext.axis[1] + mid * n[1],
             ]
         };
-        [at(ext.along.0), at(ext.along.1)]
+        let ends = [at(ext.along.0), at(ext.along.1)];
+        // Where the edge leaves the sole, the strip's end is cut on a slant: keep the
+        // centre line inside the sole instead of running on to the strip's far corner.
+        let mut sole_ccw = sole.contact_sole.clone();
+        if polygon::signed_area(&sole_ccw) < 0.0 {
+            sole_ccw.reverse();
+        }
+        let inside = polygon::clip_convex(&ends, &sole_ccw);
+        let along =
+            |p: &Point2| (p[0] - ends[0][0]) * ext.axis[0] + (p[1] - ends[0][1]) * ext.axis[1];
+        let first = inside.iter().min_by(|p, q| along(p).total_cmp(&along(q)));
+        let last = inside.iter().max_by(|p, q| along(p).total_cmp(&along(q)));
+        match (first, last) {
+            (Some(a), Some(b)) if along(b) - along(a) > 1e-9 => [*a, *b],
+            _ => ends,
+        }
     });
     SupportRegion {
         sole_z,
