@@ -361,20 +361,20 @@ impl WholeBodyController {
         Ok(k)
     }
 
+    /// The pelvis (`jac` 2) or chest (`jac` 3) held upright at heading `yaw`.
     fn orientation_task(
         &mut self,
         task: usize,
         jac: usize,
         yaw: f64,
-        kp: f64,
-        kd: f64,
         poor_stance: bool,
         state: &RobotState,
     ) {
-        let frame = if jac == 2 {
-            self.pelvis_frame
+        let g = &self.gains;
+        let (frame, kp, kd) = if jac == 2 {
+            (self.pelvis_frame, g.pelvis_kp, g.pelvis_kd)
         } else {
-            self.chest_frame
+            (self.chest_frame, g.chest_kp, g.chest_kd)
         };
         let r = self.data.o_m_f[frame].rot;
         let r_d = Rotation3::from_euler_angles(0.0, 0.0, yaw);
@@ -492,15 +492,9 @@ impl WholeBodyController {
         for side in 0..2 {
             self.foot_task(side, desired, state);
         }
-        let (pkp, pkd, ckp, ckd) = (
-            self.gains.pelvis_kp,
-            self.gains.pelvis_kd,
-            self.gains.chest_kp,
-            self.gains.chest_kd,
-        );
         let poor = desired.poor_stance;
-        self.orientation_task(TASK_PELVIS, 2, desired.yaw, pkp, pkd, poor, state);
-        self.orientation_task(TASK_CHEST, 3, desired.yaw, ckp, ckd, poor, state);
+        self.orientation_task(TASK_PELVIS, 2, desired.yaw, poor, state);
+        self.orientation_task(TASK_CHEST, 3, desired.yaw, poor, state);
         // Posture of the arms and neck.
         let w_posture = self.qp.settings().posture_weight;
         for j in 0..NUM_JOINTS {
