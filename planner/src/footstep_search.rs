@@ -330,8 +330,13 @@ impl FootstepSearch<'_> {
                         scenario::FootholdKind::Line | scenario::FootholdKind::Point
                     )
                 };
-                if (poor(exps[n.exp].region.kind) || poor(e.region.kind))
+                let line = |k| k == scenario::FootholdKind::Line;
+                let (k_stance, k_new) = (exps[n.exp].region.kind, e.region.kind);
+                let lifted = nodes[n.parent].pose;
+                if (poor(k_stance) || poor(k_new))
                     && stance.relative(&pose).0 > p.max_poor_step_length + 1e-9
+                    || (line(k_stance) || line(k_new))
+                        && lifted.distance_xy(&pose) > p.max_line_swing_length + 1e-9
                 {
                     rejections.reach += 1;
                     continue;

@@ -23,6 +23,8 @@ pub struct PlannerParameters {
     /// steps there stay short (with 0.4 m the controller's 0.8 m swings off a line stance
     /// caught the next block).
     pub max_poor_step_length: f64,
+    /// The longest swing (foot travel) when the stance or the new foothold is a line [m].
+    pub max_line_swing_length: f64,
     /// Largest backward reach [m].
     pub max_step_back: f64,
     /// Lateral distance between the feet [m].
@@ -78,6 +80,7 @@ impl Default for PlannerParameters {
         PlannerParameters {
             max_step_length: 0.40,
             max_poor_step_length: 0.25,
+            max_line_swing_length: 0.35,
             max_step_back: 0.15,
             max_step_width: 0.35,
             min_step_width: 0.18,
@@ -113,9 +116,10 @@ impl PlannerParameters {
     /// Checks ranges and consistency; every failure names the parameter.
     pub fn validate(&self) -> Result<(), ParameterError> {
         let bad = |name: &'static str, reason: String| Err(ParameterError { name, reason });
-        let positive: [(&'static str, f64); 19] = [
+        let positive: [(&'static str, f64); 20] = [
             ("max_step_length", self.max_step_length),
             ("max_poor_step_length", self.max_poor_step_length),
+            ("max_line_swing_length", self.max_line_swing_length),
             ("max_step_width", self.max_step_width),
             ("min_step_width", self.min_step_width),
             ("nominal_step_width", self.nominal_step_width),
