@@ -148,6 +148,9 @@ pub struct TickReport {
     pub lunging: bool,
     pub momentum_weight: [f64; 3],
     pub cop_desired_sole: [Option<Vector2<f64>>; 2],
+    /// Measured normal force [N] and CoP (sole frame) of each foot.
+    pub foot_fz: [f64; 2],
+    pub foot_cop_sole: [Option<Vector2<f64>>; 2],
 }
 
 pub struct ControllerCore {
@@ -621,6 +624,8 @@ impl ControllerCore {
                 self.settings.wbc.momentum_weight
             },
             cop_desired_sole: cop_desired,
+            foot_fz: [state.feet[0].fz, state.feet[1].fz],
+            foot_cop_sole: [state.feet[0].cop_sole, state.feet[1].cop_sole],
         };
         self.last_output = Some(out);
         Ok(JointCommand {

@@ -279,6 +279,8 @@ pub fn fill_status(
         fs.num_crops = f.crops() as i32;
         fs.num_contact_points = if contact[side] { 4 } else { 0 };
         fs.cop_desired = r.cop_desired_sole[side].map(v2).unwrap_or([0.0; 2]);
+        fs.fz = r.foot_fz[side];
+        fs.cop = r.foot_cop_sole[side].map(v2).unwrap_or([0.0; 2]);
         if let Some(k) = core.kinematics() {
             fs.sole_pose = pose_to_msg(&k.sole_pose[side]);
         }

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use anyhow::Result;
-use lcmtypes::foothold::{controller_status_t, foot_status_t, sim_truth_t};
+use lcmtypes::foothold::{controller_status_t, foot_status_t, foothold_t, sim_truth_t};
 use serde::Serialize;
 
 use crate::geometry::{convex_hull, polygon_area};
@@ -33,6 +33,10 @@ pub struct Exploration {
     /// Farthest detected vertex from the true contact polygon [m]: support
     /// the controller believes in but does not have.
     pub detected_excess_max_m: f64,
+    /// For a detected line: how far the true contact segment's midpoint is from it [m],
+    /// and the angle between the two [deg]; NaN otherwise.
+    pub line_offset_m: f64,
+    pub line_angle_deg: f64,
 }
 
 #[derive(Clone, Debug, Serialize, Default)]
@@ -56,6 +60,12 @@ pub struct RunSummary {
     pub plans_rejected: i64,
     pub last_plan_rejection: String,
     pub lunged: bool,
+    /// RMS of the measured minus the desired CoP of a foot being explored (sole frame)
+    /// [m]; NaN when nothing was explored. The paper reports about 2 cm.
+    pub exploration_cop_error_rms_m: f64,
+    /// Largest distance of the desired CMP from the measured CoP while the controller
+    /// was active [m]: beyond the support it is lunging.
+    pub cmp_cop_max_m: f64,
 }
 
 /// Distance from `p` to the segment a-b.
@@ -123,6 +133,40 @@ fn compare(detected: &[[f64; 2]], truth: &[[f64; 2]]) -> (f64, f64, f64, f64) {
         .map(|&p| distance_to_convex(p, &t))
         .fold(0.0, f64::max);
     (area(&d), area(&t), outside, excess)
+}
+
+/// Centroid and unit principal direction of a point set (None for fewer than two
+/// distinct points).
+fn principal_line(p: &[(f64, f64)]) -> Option<((f64, f64), (f64, f64))> {
+    let n = p.len() as f64;
+    if p.len() < 2 {
+        return None;
+    }
+    let (cx, cy) = p
+        .iter()
+        .fold((0.0, 0.0), |a, q| (a.0 + q.0 / n, a.1 + q.1 / n));
+    let (mut sxx, mut syy, mut sxy) = (0.0, 0.0, 0.0);
+    for q in p {
+        let (dx, dy) = (q.0 - cx, q.1 - cy);
+        sxx += dx * dx;
+        syy += dy * dy;
+        sxy += dx * dy;
+    }
+    if sxx + syy < 1e-12 {
+        return None;
+    }
+    let a = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    Some(((cx, cy), (a.cos(), a.sin())))
+}
+
+/// Offset [m] and angle [deg] of a detected line foothold against the true contact
+/// segment (both sole frame).
+fn line_error(detected: &[[f64; 2]], truth: &[[f64; 2]]) -> Option<(f64, f64)> {
+    let (dc, dd) = principal_line(&polygon(detected))?;
+    let (tc, td) = principal_line(&polygon(truth))?;
+    let offset = ((tc.0 - dc.0) * -dd.1 + (tc.1 - dc.1) * dd.0).abs();
+    let cos = (dd.0 * td.0 + dd.1 * td.1).abs().min(1.0);
+    Some((offset, cos.acos().to_degrees()))
 }
 
 fn nearest_truth(truth: &[sim_truth_t], utime: i64) -> Option<&sim_truth_t> {
@@ -227,6 +271,9 @@ pub fn summarize(s: &LogSeries, scenario: &str, goal: Option<[f64; 3]>) -> RunSu
             .unwrap_or_default();
         let (detected_area_cm2, true_area_cm2, outside, excess) =
             compare(&f.current_foothold.vertices, &truth);
+        let line = (f.current_foothold.kind == foothold_t::KIND_LINE)
+            .then(|| line_error(&f.current_foothold.vertices, &truth))
+            .flatten();
         out.explorations.push(Exploration {
             foot: if side == 0 { "left" } else { "right" },
             step_index: step,
@@ -238,6 +285,8 @@ pub fn summarize(s: &LogSeries, scenario: &str, goal: Option<[f64; 3]>) -> RunSu
             true_area_cm2,
             true_outside_max_m: if truth.is_empty() { f64::NAN } else { outside },
             detected_excess_max_m: if truth.is_empty() { f64::NAN } else { excess },
+            line_offset_m: line.map_or(f64::NAN, |l| l.0),
+            line_angle_deg: line.map_or(f64::NAN, |l| l.1),
         });
     };
     for m in &s.status {
@@ -270,6 +319,34 @@ pub fn summarize(s: &LogSeries, scenario: &str, goal: Option<[f64; 3]>) -> RunSu
             record(&mut out, side, *u, p, t_start, step, false);
         }
     }
+
+    // CoP tracking while exploring, and how far the CMP left the CoP.
+    let (mut sum, mut count, mut cmp_cop) = (0.0, 0usize, 0.0f64);
+    for m in &s.status {
+        let active = m.state != controller_status_t::STATE_HOLD
+            && m.state != controller_status_t::STATE_SAFE_DAMPING
+            && m.state != controller_status_t::STATE_WAITING;
+        // before a fall, with the feet loaded (else the CoP means nothing)
+        let loaded = m.feet.iter().map(|f| f.fz).sum::<f64>() > 100.0;
+        let before_fall = out.fall_times_s.first().is_none_or(|&t| secs(m.utime) < t);
+        if !active || !loaded || !before_fall {
+            continue;
+        }
+        cmp_cop = cmp_cop.max((m.cmp_desired[0] - m.cop[0]).hypot(m.cmp_desired[1] - m.cop[1]));
+        for f in &m.feet {
+            if f.exploration_phase == foot_status_t::EXPLORE_RUNNING && f.fz > 50.0 {
+                sum +=
+                    (f.cop[0] - f.cop_desired[0]).powi(2) + (f.cop[1] - f.cop_desired[1]).powi(2);
+                count += 1;
+            }
+        }
+    }
+    out.exploration_cop_error_rms_m = if count > 0 {
+        (sum / count as f64).sqrt()
+    } else {
+        f64::NAN
+    };
+    out.cmp_cop_max_m = cmp_cop;
     out
 }
 
@@ -317,11 +394,17 @@ pub fn text(s: &RunSummary) -> String {
         s.plans_rejected,
         if s.lunged { ", lunged" } else { "" }
     );
+    let _ = writeln!(
+        o,
+        "CoP tracking while exploring {:.1} cm RMS, CMP up to {:.1} cm from the CoP",
+        s.exploration_cop_error_rms_m * 1e2,
+        s.cmp_cop_max_m * 1e2
+    );
     if !s.explorations.is_empty() {
         let _ = writeln!(o, "explorations:");
         let _ = writeln!(
             o,
-            "  {:<5} {:>4} {:>4} {:>7} {:>6} {:>5} {:>9} {:>9} {:>10} {:>10}",
+            "  {:<5} {:>4} {:>4} {:>7} {:>6} {:>5} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9}",
             "foot",
             "step",
             "done",
@@ -331,12 +414,14 @@ pub fn text(s: &RunSummary) -> String {
             "det cm2",
             "true cm2",
             "missed mm",
-            "excess mm"
+            "excess mm",
+            "line off mm",
+            "line deg"
         );
         for e in &s.explorations {
             let _ = writeln!(
                 o,
-                "  {:<5} {:>4} {:>4} {:>7.2} {:>6.2} {:>5} {:>9.1} {:>9.1} {:>10.1} {:>10.1}",
+                "  {:<5} {:>4} {:>4} {:>7.2} {:>6.2} {:>5} {:>9.1} {:>9.1} {:>10.1} {:>10.1} {:>10.1} {:>9.1}",
                 e.foot,
                 e.step_index,
                 if e.finished { "yes" } else { "no" },
@@ -346,7 +431,9 @@ pub fn text(s: &RunSummary) -> String {
                 e.detected_area_cm2,
                 e.true_area_cm2,
                 e.true_outside_max_m * 1e3,
-                e.detected_excess_max_m * 1e3
+                e.detected_excess_max_m * 1e3,
+                e.line_offset_m * 1e3,
+                e.line_angle_deg
             );
         }
     }
@@ -356,6 +443,24 @@ pub fn text(s: &RunSummary) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn line_error_is_the_offset_and_angle_of_the_true_segment() {
+        let strip = [[-0.09, 0.015], [0.13, 0.015], [0.13, 0.005], [-0.09, 0.005]];
+        let (off, deg) = line_error(&strip, &[[-0.05, 0.0], [0.1, 0.0]]).unwrap();
+        assert!(
+            (off - 0.01).abs() < 1e-12 && deg.abs() < 1e-6,
+            "{off} {deg}"
+        );
+        let a = 5f64.to_radians();
+        let tilted = [
+            [-0.1 * a.cos(), 0.01 - 0.1 * a.sin()],
+            [0.1 * a.cos(), 0.01 + 0.1 * a.sin()],
+        ];
+        let (off, deg) = line_error(&strip, &tilted).unwrap();
+        assert!(off < 1e-9 && (deg - 5.0).abs() < 1e-9, "{off} {deg}");
+        assert!(line_error(&strip, &[[0.0, 0.0]]).is_none());
+    }
 
     #[test]
     fn distances_to_polygons_segments_and_points() {

@@ -1,0 +1,293 @@
+//! Walking on line footholds (issue 7, must-show (a)): the planner plans onto the two
+//! rows of 45° blocks of `lines` with line footholds that ask for exploration; the
+//! controller explores each new edge in double support, fits the line and walks on.
+//! Sim, estimator, controller and planner run as separate processes over LCM, in
+//! lockstep with the sim's default noise; SIM_TRUTH judges, the controller never sees it.
+
+use anyhow::{ensure, Context, Result};
+use foothold_tests::session::Session;
+use lcmtypes::foothold::{controller_status_t, foot_status_t, foothold_t};
+
+/// Centroid and unit principal direction of some points, and their spread across it.
+fn principal_line(p: &[[f64; 2]]) -> Option<([f64; 2], [f64; 2], f64)> {
+    if p.len() < 2 {
+        return None;
+    }
+    let n = p.len() as f64;
+    let c = p
+        .iter()
+        .fold([0.0, 0.0], |a, q| [a[0] + q[0] / n, a[1] + q[1] / n]);
+    let (mut sxx, mut syy, mut sxy) = (0.0, 0.0, 0.0);
+    for q in p {
+        let (dx, dy) = (q[0] - c[0], q[1] - c[1]);
+        sxx += dx * dx;
+        syy += dy * dy;
+        sxy += dx * dy;
+    }
+    let a = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    let d = [a.cos(), a.sin()];
+    let across = p
+        .iter()
+        .map(|q| ((q[0] - c[0]) * -d[1] + (q[1] - c[1]) * d[0]).abs())
+        .fold(0.0, f64::max);
+    Some((c, d, across))
+}
+
+/// One landing of a foot, judged by SIM_TRUTH once it has carried weight a while.
+#[derive(Debug)]
+struct Landing {
+    foot: usize,
+    time: f64,
+    /// Where the sole is (world x, y) [m], and its height.
+    position: [f64; 2],
+    sole_z: f64,
+    /// The true contact polygon (sole frame).
+    contact: Vec<[f64; 2]>,
+}
+
+impl Landing {
+    /// On a block's edge: above the start platform, and the true contact a line.
+    fn on_an_edge(&self) -> bool {
+        let length = |p: &[[f64; 2]]| {
+            p.iter()
+                .flat_map(|a| p.iter().map(move |b| (a[0] - b[0]).hypot(a[1] - b[1])))
+                .fold(0.0, f64::max)
+        };
+        self.sole_z > 0.03
+            && principal_line(&self.contact).is_some_and(|(_, _, across)| across < 0.005)
+            && length(&self.contact) > 0.05
+    }
+}
+
+#[test]
+fn walks_on_the_edges_of_two_rows_of_tilted_blocks() -> Result<()> {
+    let mut s = Session::start_with("lines", 70.0, &[], true)?;
+    s.wait_standing(1.0)?;
+    // Operator steps onto the lines, checked and snapped by the planner, which gives each
+    // its expected foothold: two on the start platform, then six on the edges, each foot
+    // joining the other before the next one moves on, ending on two edges.
+    let dir = std::env::temp_dir().join(format!("foothold-lines-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let steps_file = dir.join("steps.json");
+    let mut steps = Vec::new();
+    for (x, z) in [(0.1, 0.0), (0.45, 0.06), (0.6, 0.06), (0.9, 0.06)] {
+        for (side, y) in [("left", 0.125), ("right", -0.125)] {
+            steps.push(format!(
+                r#"{{"side": "{side}", "x": {x}, "y": {y}, "z": {z}, "yaw": 0}}"#
+            ));
+        }
+    }
+    std::fs::write(&steps_file, format!("[{}]", steps.join(",")))?;
+    let plan_file = dir.join("plan.json");
+    let plan_arg = plan_file.to_str().context("temp path is UTF-8")?;
+    let shown = s.operator(&[
+        "plan",
+        "--steps",
+        steps_file.to_str().context("temp path is UTF-8")?,
+        "--save",
+        plan_arg,
+        "--png",
+        dir.join("plan.png")
+            .to_str()
+            .context("temp path is UTF-8")?,
+    ])?;
+    eprintln!("{shown}");
+    ensure!(shown.contains("ok"), "plan not ok:\n{shown}");
+    let planned_lines = shown.matches(" line ").count();
+    ensure!(
+        planned_lines >= 6,
+        "only {planned_lines} line steps planned"
+    );
+    s.operator(&["commit", plan_arg])?;
+
+    // Landings from SIM_TRUTH: a foot loaded after being unloaded; its contact polygon is
+    // taken 0.3 s later (after the touchdown transient).
+    s.keep_statuses = true;
+    let mut landings: Vec<Landing> = Vec::new();
+    let mut unloaded = [false; 2];
+    let mut pending: [Option<f64>; 2] = [None; 2];
+    let mut walked = false;
+    let t_end = s.time() + 60.0;
+    while s.time() < t_end {
+        let t_chunk = s.time() + 0.5;
+        s.run_until(t_chunk, |s| {
+            let Some(truth) = &s.truth else {
+                return Ok(());
+            };
+            let t = truth.utime as f64 * 1e-6;
+            for foot in 0..2 {
+                let f = &truth.feet[foot];
+                if f.normal_force < 20.0 {
+                    unloaded[foot] = true;
+                    pending[foot] = None;
+                } else if unloaded[foot] && f.normal_force > 150.0 {
+                    unloaded[foot] = false;
+                    pending[foot] = Some(t);
+                }
+                // a re-load of a foot that has not moved is not a new landing
+                let moved = |l: &Landing| {
+                    let p = &f.sole_pose.translation;
+                    (l.position[0] - p.x).hypot(l.position[1] - p.y) > 0.05
+                };
+                if pending[foot].is_some_and(|t0| t - t0 > 0.3) {
+                    pending[foot] = None;
+                    if landings
+                        .iter()
+                        .rev()
+                        .find(|l| l.foot == foot)
+                        .is_none_or(moved)
+                    {
+                        landings.push(Landing {
+                            foot,
+                            time: t,
+                            position: [f.sole_pose.translation.x, f.sole_pose.translation.y],
+                            sole_z: f.sole_pose.translation.z,
+                            contact: f.vertices[..f.num_vertices as usize].to_vec(),
+                        });
+                    }
+                }
+            }
+            ensure!(
+                !s.fell,
+                "the robot fell at {t:.2} s after {} landings",
+                landings.len()
+            );
+            Ok(())
+        })?;
+        if let Some(st) = &s.status {
+            walked |= st.step_index >= 0;
+            let exploring = st.feet.iter().any(|f| {
+                f.exploration_phase == foot_status_t::EXPLORE_WAITING
+                    || f.exploration_phase == foot_status_t::EXPLORE_RUNNING
+            });
+            if walked && st.state_name == "standing" && !exploring {
+                break;
+            }
+        }
+    }
+    let st = s.status.clone().context("no status")?;
+    ensure!(
+        st.state_name == "standing",
+        "not standing at the end: {}",
+        st.state_name
+    );
+    let mut best = 0;
+    let mut run = 0;
+    for l in &landings {
+        run = if l.on_an_edge() { run + 1 } else { 0 };
+        best = best.max(run);
+        eprintln!(
+            "{:.2} s {} foot: z {:.3} m, contact {:?}, on an edge: {}",
+            l.time,
+            ["left", "right"][l.foot],
+            l.sole_z,
+            l.contact,
+            l.on_an_edge()
+        );
+    }
+    ensure!(best >= 6, "only {best} consecutive steps on edges");
+
+    // Metrics from CONTROLLER_STATUS, against the truth at the end of each exploration.
+    let statuses: Vec<controller_status_t> = std::mem::take(&mut s.statuses);
+    let report = exploration_report(&statuses, &landings);
+    ensure!(
+        report.explored >= 6,
+        "only {} explorations ended",
+        report.explored
+    );
+    eprintln!(
+        "{best} consecutive steps on edges; {} explorations, {:.2} s each at most; line offset \
+         {:.1} mm, angle {:.1} deg at most; CoP tracking while exploring {:.1} cm RMS; CMP at \
+         most {:.1} cm from the CoP",
+        report.explored,
+        report.max_time,
+        report.max_offset * 1e3,
+        report.max_angle,
+        report.cop_rms * 1e2,
+        report.cmp_cop_max * 1e2
+    );
+    // The paper explores for 1-3 s; the design's timing takes 2 s on a line.
+    ensure!(
+        report.max_time <= 3.0,
+        "exploration took {:.2} s",
+        report.max_time
+    );
+    ensure!(
+        report.max_offset < 0.01,
+        "line offset {:.1} mm",
+        report.max_offset * 1e3
+    );
+    ensure!(
+        report.max_angle < 5.0,
+        "line angle {:.1} deg",
+        report.max_angle
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
+}
+
+struct ExplorationReport {
+    explored: usize,
+    max_time: f64,
+    max_offset: f64,
+    max_angle: f64,
+    cop_rms: f64,
+    cmp_cop_max: f64,
+}
+
+/// Each exploration's time and its fitted line against the true contact of the landing
+/// it explored; the CoP tracking while exploring; how far the CMP left the CoP.
+fn exploration_report(statuses: &[controller_status_t], landings: &[Landing]) -> ExplorationReport {
+    let mut r = ExplorationReport {
+        explored: 0,
+        max_time: 0.0,
+        max_offset: 0.0,
+        max_angle: 0.0,
+        cop_rms: 0.0,
+        cmp_cop_max: 0.0,
+    };
+    let (mut sum, mut count) = (0.0, 0usize);
+    let mut was = [foot_status_t::EXPLORE_NONE; 2];
+    for st in statuses {
+        let t = st.utime as f64 * 1e-6;
+        // the CoP means something only with the feet loaded
+        if st.feet.iter().map(|f| f.fz).sum::<f64>() > 100.0 {
+            r.cmp_cop_max = r
+                .cmp_cop_max
+                .max((st.cmp_desired[0] - st.cop[0]).hypot(st.cmp_desired[1] - st.cop[1]));
+        }
+        for (foot, f) in st.feet.iter().enumerate() {
+            if f.exploration_phase == foot_status_t::EXPLORE_RUNNING && f.fz > 50.0 {
+                sum +=
+                    (f.cop[0] - f.cop_desired[0]).powi(2) + (f.cop[1] - f.cop_desired[1]).powi(2);
+                count += 1;
+            }
+            let done = f.exploration_phase == foot_status_t::EXPLORE_DONE;
+            if done && was[foot] != foot_status_t::EXPLORE_DONE {
+                r.explored += 1;
+                r.max_time = r.max_time.max(f.exploration_time);
+                // the landing of this foot just before the end of the exploration
+                let truth = landings.iter().rfind(|l| l.foot == foot && l.time <= t);
+                let detected = &f.current_foothold;
+                if let (Some(l), true) = (truth, detected.kind == foothold_t::KIND_LINE) {
+                    if let (Some((dc, dd, _)), Some((tc, td, _))) = (
+                        principal_line(&detected.vertices[..detected.num_vertices as usize]),
+                        principal_line(&l.contact),
+                    ) {
+                        let offset = ((tc[0] - dc[0]) * -dd[1] + (tc[1] - dc[1]) * dd[0]).abs();
+                        let angle = (dd[0] * td[0] + dd[1] * td[1]).abs().min(1.0).acos();
+                        r.max_offset = r.max_offset.max(offset);
+                        r.max_angle = r.max_angle.max(angle.to_degrees());
+                    }
+                }
+            }
+            was[foot] = f.exploration_phase;
+        }
+    }
+    r.cop_rms = if count > 0 {
+        (sum / count as f64).sqrt()
+    } else {
+        f64::NAN
+    };
+    r
+}
