@@ -830,4 +830,97 @@ mod tests {
         assert!((end.icp.icp - rest).norm() < 1e-6);
         assert!(end.icp.icp_velocity.norm() < 1e-9);
     }
+
+    /// A step that asks for exploration: after its touchdown the weight holds part way
+    /// onto the new foot until the explorer says it is done, and only then shifts.
+    #[test]
+    fn an_exploring_touchdown_holds_until_exploration_ends() {
+        let mut feet = standing_feet();
+        let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
+        let mut first = step(Side::Left, 0.3, 0.12);
+        first.explore = true;
+        w.start_plan(vec![first, step(Side::Right, 0.3, -0.12)], 0.0);
+        let (dt, mut t) = (1e-3, 0.0);
+        let mut swing_start = None;
+        let mut landed = None;
+        let mut explore_end = 2.0;
+        let mut held_icp = vec![];
+        let mut second_swing = None;
+        while t < 6.0 && second_swing.is_none() {
+            t += dt;
+            // the explorer runs for 1.5 s after the touchdown
+            feet[0].exploring = landed.is_some_and(|t0| t < t0 + 1.5);
+            let out = w.step(t, &feet, None);
+            follow_swing(&mut feet, &out, &mut swing_start, t);
+            if out.touchdown.is_some() {
+                landed = Some(t);
+                explore_end = t + 1.5;
+                swing_start = None;
+            }
+            match out.phase {
+                Phase::Explore { step } => {
+                    assert_eq!(step, 1);
+                    if t > explore_end - 0.5 {
+                        held_icp.push(out.icp.icp);
+                    }
+                }
+                Phase::Swing { step: 1 } => second_swing = Some(t),
+                _ => {}
+            }
+        }
+        let landed = landed.expect("the first step landed");
+        let second = second_swing.expect("the second step started");
+        // the hold lasts as long as the exploration, then the usual weight shift
+        let shift = second - landed;
+        assert!(
+            (shift - (1.5 + 0.25)).abs() < 0.01,
+            "second swing {shift:.3} s after landing"
+        );
+        // the ICP reference rests half way between the feet's CMPs while exploring
+        let (a, b) = (held_icp[0], *held_icp.last().unwrap());
+        assert!(
+            (a - b).norm() < 1e-3,
+            "the held ICP moved from {a:?} to {b:?}"
+        );
+        let rest = midpoint(w.planted(), w.footholds(), None);
+        assert!((b - rest).norm() < 0.01, "held at {b:?}, not near {rest:?}");
+    }
+
+    /// Lifting a foot off a line stance waits, with the reference held still, until the
+    /// ICP is within the settle tolerance, at most `max_settle_time`.
+    #[test]
+    fn a_line_stance_waits_for_the_icp_before_lifting_off() {
+        let feet = standing_feet();
+        let settings = WalkingSettings::default();
+        let start_swing = |icp_error: f64| {
+            let mut w = Walking::new(settings, &feet, [sole(), sole()], 0.0);
+            let mut first = step(Side::Left, 0.0, 0.12);
+            first.foothold_kind = FootholdKind::Line;
+            // the left foot "lands" where it is, on a line; then the right one steps
+            let mut feet = feet;
+            w.start_plan(vec![first, step(Side::Right, 0.2, -0.12)], 0.0);
+            let (dt, mut t) = (1e-3, 0.0);
+            let mut swing_start = None;
+            while t < 5.0 {
+                t += dt;
+                let reference = w.icp_plan.evaluate(w.plan_time(t)).icp;
+                let icp = reference + Vector2::new(0.0, icp_error);
+                let out = w.step(t, &feet, Some(icp));
+                follow_swing(&mut feet, &out, &mut swing_start, t);
+                if out.touchdown.is_some() {
+                    swing_start = None;
+                }
+                if let Phase::Swing { step: 1 } = out.phase {
+                    return t;
+                }
+            }
+            panic!("the right foot never lifted off");
+        };
+        let on_track = start_swing(0.0);
+        let off_track = start_swing(0.05);
+        assert!(
+            (off_track - on_track - settings.max_settle_time).abs() < 0.01,
+            "lift-off {on_track:.3} s on track, {off_track:.3} s 5 cm off"
+        );
+    }
 }
