@@ -464,7 +464,8 @@ impl ControllerCore {
         if let Some(step) = out.touchdown {
             let expected =
                 (!step.foothold.is_empty()).then_some((&step.foothold, step.foothold_kind));
-            self.footholds[step.side.index()].touchdown(time, expected, step.explore);
+            let explore = step.explore && self.settings.walking.explore_footholds;
+            self.footholds[step.side.index()].touchdown(time, expected, explore);
         }
         // Foothold estimation on the feet in contact.
         let dt = self.settings.wbc.dt;

@@ -44,6 +44,9 @@ pub struct WalkingSettings {
     pub stop_cmp_lead: f64,
     /// Upper bound of that way back [s].
     pub max_stop_transfer_time: f64,
+    /// Explore the footholds of steps that ask for it (off: an ablation; steps are then
+    /// walked on their expected footholds as planned).
+    pub explore_footholds: bool,
     /// While a new foothold is explored (DESIGN §4: "keep the weight on the stance foot
     /// and explore before shifting"), the CMP holds this fraction of the way from the
     /// trailing foot to the new one, so the new foot carries part of the weight and
@@ -77,6 +80,7 @@ impl Default for WalkingSettings {
             cmp_ankle_box: None,
             stop_cmp_lead: 0.03,
             max_stop_transfer_time: 3.0,
+            explore_footholds: true,
             explore_load_fraction: 0.5,
             min_explore_time: 0.3,
             max_explore_time: 8.0,
@@ -491,7 +495,7 @@ impl Walking {
                     self.footholds[s.side.index()] = s.foothold;
                     self.foothold_kinds[s.side.index()] = s.foothold_kind;
                     if step + 1 < self.steps.len() && !self.stop_requested {
-                        if s.explore {
+                        if s.explore && self.settings.explore_footholds {
                             self.begin_explore(step + 1, time);
                         } else {
                             self.begin_transfer(step + 1, time);

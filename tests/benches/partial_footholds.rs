@@ -1,0 +1,253 @@
+//! Success rates on partial footholds (issue 7): whole sessions (`foothold run`, with
+//! sim, estimator, controller and planner as processes, lockstep, default noise), judged
+//! by the run summary from SIM_TRUTH. Too long for CI; run it by hand:
+//!
+//!     cargo bench -p foothold-tests --bench partial_footholds -- --runs 4
+//!
+//! Options: `--runs N` sessions per row (default 4; `random-lines` uses seeds 1..=N),
+//! `--rows a,b` to run only some rows, `--parallel K` sessions at once (default 2).
+//! Rows: the scenario families, and ablations on `lines` (lunging off, exploration off).
+//! Swing-time ablations need the planner's swing time settable from a session; not yet.
+
+use anyhow::{bail, Context, Result};
+use foothold_tests::bin_path;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Mutex;
+
+struct Row {
+    name: &'static str,
+    /// Embedded scenario, or `random-lines` with one seed per run.
+    scenario: &'static str,
+    /// Controller settings overrides (TOML), for the ablations.
+    controller_config: Option<&'static str>,
+}
+
+const ROWS: [Row; 6] = [
+    Row {
+        name: "lines",
+        scenario: "lines",
+        controller_config: None,
+    },
+    Row {
+        name: "lines-map-error",
+        scenario: "lines-map-error",
+        controller_config: None,
+    },
+    Row {
+        name: "random-lines",
+        scenario: "random-lines",
+        controller_config: None,
+    },
+    Row {
+        name: "point",
+        scenario: "point",
+        controller_config: None,
+    },
+    Row {
+        name: "lines, lunging off",
+        scenario: "lines",
+        controller_config: Some("[lunging]\nenabled = false\n"),
+    },
+    Row {
+        name: "lines, exploration off",
+        scenario: "lines",
+        controller_config: Some("[walking]\nexplore_footholds = false\n"),
+    },
+];
+
+/// One session's outcome, from its summary.json.
+#[derive(Default, Clone)]
+struct Outcome {
+    success: bool,
+    steps: String,
+    exploration_s: Vec<f64>,
+    line_offset_m: Vec<f64>,
+}
+
+fn session_file(dir: &Path, scenario: &str, config: Option<&str>) -> Result<PathBuf> {
+    let bin = |n: &str| -> Result<String> { Ok(bin_path(n)?.display().to_string()) };
+    let mut controller_args = String::new();
+    if let Some(c) = config {
+        let p = dir.join("controller.toml");
+        std::fs::write(&p, c)?;
+        controller_args = format!(r#"args = ["--config", "{}"]"#, p.display());
+    }
+    let text = format!(
+        r#"
+[[process]]
+name = "sim"
+command = "{sim}"
+args = ["--scenario", "{scenario}"]
+[[process]]
+name = "estimator"
+command = "{estimator}"
+[[process]]
+name = "controller"
+command = "{controller}"
+{controller_args}
+[[process]]
+name = "planner"
+command = "{planner}"
+"#,
+        sim = bin("sim")?,
+        estimator = bin("estimator")?,
+        controller = bin("controller")?,
+        planner = bin("planner")?,
+    );
+    let p = dir.join("session.toml");
+    std::fs::write(&p, text)?;
+    Ok(p)
+}
+
+fn run_one(row: &Row, run: usize, port: u16) -> Result<Outcome> {
+    let dir = std::env::temp_dir().join(format!(
+        "foothold-bench-{}-{}-{run}",
+        std::process::id(),
+        row.name.replace([' ', ','], "_")
+    ));
+    std::fs::create_dir_all(&dir)?;
+    let scenario = if row.scenario == "random-lines" {
+        let s = scenario::embedded::random_lines(run as u64)?.build()?;
+        let p = dir.join("scenario.toml");
+        std::fs::write(&p, scenario::to_toml_string(&s)?)?;
+        p.display().to_string()
+    } else {
+        row.scenario.to_string()
+    };
+    let session = session_file(&dir, &scenario, row.controller_config)?;
+    let run_dir = dir.join("run");
+    let out = Command::new(bin_path("foothold")?)
+        .args(["--lcm-url", &format!("udpm://239.255.76.67:{port}?ttl=0")])
+        .args(["run", "--no-tui", "--duration", "400", "--status-period", "100"])
+        .arg("--session")
+        .arg(&session)
+        .arg("--run-dir")
+        .arg(&run_dir)
+        .arg(&scenario)
+        .output()
+        .context("running foothold run")?;
+    let summary = std::fs::read_to_string(run_dir.join("summary.json")).with_context(|| {
+        format!(
+            "no summary from run {run} of {}: {}",
+            row.name,
+            String::from_utf8_lossy(&out.stdout)
+        )
+    })?;
+    let s: serde_json::Value = serde_json::from_str(&summary)?;
+    let planned = s["steps_planned"].as_i64().unwrap_or(0);
+    let taken = s["steps_taken"].as_i64().unwrap_or(0);
+    let falls = s["falls"].as_i64().unwrap_or(1);
+    let mut o = Outcome {
+        success: planned > 0 && taken == planned && falls == 0,
+        steps: format!("{taken}/{planned}"),
+        ..Default::default()
+    };
+    for e in s["explorations"].as_array().into_iter().flatten() {
+        if e["finished"].as_bool() == Some(true) {
+            o.exploration_s.push(e["duration_s"].as_f64().unwrap_or(f64::NAN));
+            if let Some(off) = e["line_offset_m"].as_f64() {
+                o.line_offset_m.push(off);
+            }
+        }
+    }
+    if o.success {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    Ok(o)
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let value = |flag: &str| {
+        args.iter()
+            .position(|a| a == flag)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
+    let runs: usize = value("--runs").map_or(Ok(4), |v| v.parse())?;
+    let parallel: usize = value("--parallel").map_or(Ok(2), |v| v.parse())?;
+    let only: Option<Vec<String>> =
+        value("--rows").map(|v| v.split(',').map(str::to_string).collect());
+    let rows: Vec<&Row> = ROWS
+        .iter()
+        .filter(|r| only.as_ref().is_none_or(|o| o.iter().any(|n| n == r.name)))
+        .collect();
+    if rows.is_empty() || runs == 0 || parallel == 0 {
+        bail!("nothing to run: check --rows, --runs and --parallel");
+    }
+    let jobs: Vec<(usize, usize)> = (0..rows.len())
+        .flat_map(|r| (1..=runs).map(move |k| (r, k)))
+        .collect();
+    let bar = ProgressBar::new(jobs.len() as u64);
+    bar.set_style(ProgressStyle::with_template(
+        "{bar:40} {pos}/{len} sessions, {elapsed} ({msg})",
+    )?);
+    let results: Mutex<Vec<Vec<Result<Outcome>>>> =
+        Mutex::new(rows.iter().map(|_| Vec::new()).collect());
+    let next = Mutex::new(0usize);
+    std::thread::scope(|scope| {
+        for worker in 0..parallel {
+            let (rows, jobs, results, next, bar) = (&rows, &jobs, &results, &next, &bar);
+            scope.spawn(move || loop {
+                let i = {
+                    let mut n = next.lock().unwrap();
+                    let i = *n;
+                    *n += 1;
+                    i
+                };
+                let Some(&(r, k)) = jobs.get(i) else { break };
+                bar.set_message(format!("{} #{k}", rows[r].name));
+                let port = 17900 + 10 * worker as u16 + (i % 10) as u16;
+                let o = run_one(rows[r], k, port);
+                results.lock().unwrap()[r].push(o);
+                bar.inc(1);
+            });
+        }
+    });
+    bar.finish();
+    println!(
+        "\n{:<24} {:>8} {:>9}  {:>16} {:>15}  steps per run",
+        "row", "success", "rate", "exploration s", "line offset mm"
+    );
+    for (row, outcomes) in rows.iter().zip(results.into_inner().unwrap()) {
+        let ok: Vec<Outcome> = outcomes
+            .iter()
+            .filter_map(|o| o.as_ref().ok().cloned())
+            .collect();
+        let errors = outcomes.len() - ok.len();
+        let wins = ok.iter().filter(|o| o.success).count();
+        let mut explore: Vec<f64> = ok.iter().flat_map(|o| o.exploration_s.clone()).collect();
+        let mut offsets: Vec<f64> = ok.iter().flat_map(|o| o.line_offset_m.clone()).collect();
+        let max_offset = offsets.iter().cloned().fold(f64::NAN, f64::max);
+        println!(
+            "{:<24} {:>4}/{:<3} {:>8.0}%  {:>7.2} median {:>6.1} max {:>5.1}  {}{}",
+            row.name,
+            wins,
+            outcomes.len(),
+            100.0 * wins as f64 / outcomes.len() as f64,
+            median(&mut explore),
+            median(&mut offsets) * 1e3,
+            max_offset * 1e3,
+            ok.iter().map(|o| o.steps.as_str()).collect::<Vec<_>>().join(" "),
+            if errors > 0 {
+                format!(" ({errors} sessions failed to run)")
+            } else {
+                String::new()
+            }
+        );
+        for e in outcomes.iter().filter_map(|o| o.as_ref().err()) {
+            eprintln!("  {}: {e:#}", row.name);
+        }
+    }
+    Ok(())
+}
