@@ -6,7 +6,8 @@
 //!
 //! Options: `--runs N` sessions per row (default 4; `random-lines` uses seeds 1..=N),
 //! `--rows a,b` to run only some rows, `--parallel K` sessions at once (default 2).
-//! Rows: the scenario families, and ablations on `lines` (lunging off, exploration off).
+//! Rows: the scenario families, and ablations on `lines`: `lines-no-lunging` and
+//! `lines-no-exploration`.
 //! Swing-time ablations need the planner's swing time settable from a session; not yet.
 
 use anyhow::{bail, Context, Result};
@@ -46,12 +47,12 @@ const ROWS: [Row; 6] = [
         controller_config: None,
     },
     Row {
-        name: "lines, lunging off",
+        name: "lines-no-lunging",
         scenario: "lines",
         controller_config: Some("[lunging]\nenabled = false\n"),
     },
     Row {
-        name: "lines, exploration off",
+        name: "lines-no-exploration",
         scenario: "lines",
         controller_config: Some("[walking]\nexplore_footholds = false\n"),
     },
@@ -105,7 +106,7 @@ fn run_one(row: &Row, run: usize, port: u16) -> Result<Outcome> {
     let dir = std::env::temp_dir().join(format!(
         "foothold-bench-{}-{}-{run}",
         std::process::id(),
-        row.name.replace([' ', ','], "_")
+        row.name
     ));
     std::fs::create_dir_all(&dir)?;
     let scenario = if row.scenario == "random-lines" {
