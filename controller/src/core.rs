@@ -507,7 +507,21 @@ impl ControllerCore {
         let safe = self
             .lunging
             .safe_area(&support, &out.next_foothold, single_support);
-        let lunging = self.lunging.update(time, &icp, &safe);
+        // A foot in contact on a line or a point cannot hold the foot's roll: it is held
+        // flat, and the torso may turn more (see below).
+        let on_hinge = [0, 1].map(|side| {
+            out.in_contact[side]
+                && matches!(
+                    self.footholds[side].kind(),
+                    FootholdKind::Line | FootholdKind::Point
+                )
+        });
+        // Lunging (momentum weight high, CMP off the support) waits while a foot stands on
+        // a line or a point: there the ICP grazes the thin support's edges during every
+        // exploration and lunging upset more walks than it saved (`lines` end to end: 7 of
+        // 18 runs with it, 14 of 18 without; the partial_footholds benchmark).
+        let lunge_allowed = !on_hinge.iter().any(|h| *h);
+        let lunging = self.lunging.update(time, &icp, &safe) && lunge_allowed;
         let cmp = self.cmp_law.evaluate(&CmpLawInput {
             icp,
             icp_desired: out.icp.icp,
@@ -534,11 +548,7 @@ impl ControllerCore {
             }
         }
         let foot_flat = [0, 1].map(|side| {
-            let hinge = matches!(
-                self.footholds[side].kind(),
-                FootholdKind::Line | FootholdKind::Point
-            );
-            (hinge && out.in_contact[side]).then(|| {
+            on_hinge[side].then(|| {
                 UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_of(&walking.planted()[side]))
             })
         });

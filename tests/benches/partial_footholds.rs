@@ -121,7 +121,14 @@ fn run_one(row: &Row, run: usize, port: u16) -> Result<Outcome> {
     let run_dir = dir.join("run");
     let out = Command::new(bin_path("foothold")?)
         .args(["--lcm-url", &format!("udpm://239.255.76.67:{port}?ttl=0")])
-        .args(["run", "--no-tui", "--duration", "400", "--status-period", "100"])
+        .args([
+            "run",
+            "--no-tui",
+            "--duration",
+            "400",
+            "--status-period",
+            "100",
+        ])
         .arg("--session")
         .arg(&session)
         .arg("--run-dir")
@@ -147,7 +154,8 @@ fn run_one(row: &Row, run: usize, port: u16) -> Result<Outcome> {
     };
     for e in s["explorations"].as_array().into_iter().flatten() {
         if e["finished"].as_bool() == Some(true) {
-            o.exploration_s.push(e["duration_s"].as_f64().unwrap_or(f64::NAN));
+            o.exploration_s
+                .push(e["duration_s"].as_f64().unwrap_or(f64::NAN));
             if let Some(off) = e["line_offset_m"].as_f64() {
                 o.line_offset_m.push(off);
             }
@@ -239,7 +247,10 @@ fn main() -> Result<()> {
             median(&mut explore),
             median(&mut offsets) * 1e3,
             max_offset * 1e3,
-            ok.iter().map(|o| o.steps.as_str()).collect::<Vec<_>>().join(" "),
+            ok.iter()
+                .map(|o| o.steps.as_str())
+                .collect::<Vec<_>>()
+                .join(" "),
             if errors > 0 {
                 format!(" ({errors} sessions failed to run)")
             } else {
