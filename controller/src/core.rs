@@ -516,11 +516,12 @@ impl ControllerCore {
                     FootholdKind::Line | FootholdKind::Point
                 )
         });
-        // Lunging (momentum weight high, CMP off the support) waits while a foot stands on
-        // a line or a point: there the ICP grazes the thin support's edges during every
-        // exploration and lunging upset more walks than it saved (`lines` end to end: 7 of
-        // 18 runs with it, 14 of 18 without; the partial_footholds benchmark).
-        let lunge_allowed = !on_hinge.iter().any(|h| *h);
+        // No lunging (momentum weight high, CMP off the support) in single support on a
+        // line or a point: with it, 7 of 18 runs walked `lines` end to end; without it in
+        // single support, 7 of 8 (the partial_footholds benchmark). In double support it
+        // stays: the explore hold on two edges needed it to catch the ICP at the thin
+        // support's edge (without it 2 of 6 runs of the edge-walking test passed, with it 4 of 4).
+        let lunge_allowed = !single_support || !on_hinge.iter().any(|h| *h);
         let lunging = self.lunging.update(time, &icp, &safe) && lunge_allowed;
         let cmp = self.cmp_law.evaluate(&CmpLawInput {
             icp,
