@@ -518,9 +518,10 @@ impl ControllerCore {
         });
         // No lunging (momentum weight high, CMP off the support) in single support on a
         // line or a point: with it, 7 of 18 runs walked `lines` end to end; without it in
-        // single support, 7 of 8 (the partial_footholds benchmark). In double support it
+        // single support, 8 of 12 (the partial_footholds benchmark). In double support it
         // stays: the explore hold on two edges needed it to catch the ICP at the thin
-        // support's edge (without it 2 of 6 runs of the edge-walking test passed, with it 4 of 4).
+        // support's edge (without it 2 of 6 runs of the edge-walking test passed, with it
+        // 10 of 10).
         let lunge_allowed = !single_support || !on_hinge.iter().any(|h| *h);
         let lunging = self.lunging.update(time, &icp, &safe) && lunge_allowed;
         let cmp = self.cmp_law.evaluate(&CmpLawInput {
