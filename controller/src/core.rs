@@ -459,8 +459,9 @@ impl ControllerCore {
             ));
         }
         let walking = self.walking.as_mut().expect("initialised above");
-        let icp_measured = kin.com.xy() + kin.com_velocity.xy() / self.settings.walking.omega0;
-        let out = walking.step(time, &feet, Some(icp_measured));
+        let omega0 = self.settings.walking.omega0;
+        let icp = kin.com.xy() + kin.com_velocity.xy() / omega0;
+        let out = walking.step(time, &feet, Some(icp));
         if let Some(step) = out.touchdown {
             let expected =
                 (!step.foothold.is_empty()).then_some((&step.foothold, step.foothold_kind));
@@ -501,8 +502,6 @@ impl ControllerCore {
         let contact_points = usable.map(|u| crate::foothold::contact_points::contact_points(&u));
         let support = feasible_support(&usable, &kin.sole_pose, &out.in_contact);
         // ICP feedback, lunging when the ICP leaves the safe area.
-        let omega0 = self.settings.walking.omega0;
-        let icp = kin.com.xy() + kin.com_velocity.xy() / omega0;
         let single_support = out.in_contact != [true, true];
         let safe = self
             .lunging
@@ -522,7 +521,8 @@ impl ControllerCore {
         // stays: the explore hold on two edges needed it to catch the ICP at the thin
         // support's edge (without it 2 of 6 runs of the edge-walking test passed, with it
         // 10 of 10).
-        let lunge_allowed = !single_support || !on_hinge.iter().any(|h| *h);
+        let on_a_hinge = on_hinge.iter().any(|h| *h);
+        let lunge_allowed = !single_support || !on_a_hinge;
         let lunging = self.lunging.update(time, &icp, &safe) && lunge_allowed;
         let cmp = self.cmp_law.evaluate(&CmpLawInput {
             icp,
@@ -559,7 +559,7 @@ impl ControllerCore {
             contact_points_sole: contact_points,
             cop_desired_sole: cop_desired,
             foot_flat,
-            poor_stance: foot_flat.iter().any(|f| f.is_some()),
+            poor_stance: on_a_hinge,
             swing: out.swing,
             momentum_rate_xy: cmp.linear_momentum_rate.xy(),
             momentum_weight: if lunging {
