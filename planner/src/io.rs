@@ -187,6 +187,17 @@ pub fn request_from_msg(m: &footstep_plan_request_t) -> Result<PlanRequest, Stri
     })
 }
 
+/// What a TERRAIN_MAP says of the footholds.
+fn foothold_prior(code: i8) -> Result<FootholdPrior, String> {
+    match code {
+        terrain_map_t::FOOTHOLDS_FROM_MAP => Ok(FootholdPrior::Terrain),
+        terrain_map_t::FOOTHOLDS_UNKNOWN => Ok(FootholdPrior::Unknown),
+        other => Err(format!(
+            "footholds {other} is neither FOOTHOLDS_FROM_MAP nor FOOTHOLDS_UNKNOWN"
+        )),
+    }
+}
+
 fn foothold_to_msg(s: &PlannedStep) -> foothold_t {
     foothold_t {
         kind: s.foothold.kind.code(),
@@ -252,7 +263,7 @@ pub struct Counters {
 
 /// The planner's step core: the latest map, and one answer per request.
 pub struct PlannerNode {
-    map: Option<(i64, TerrainGeometry)>,
+    map: Option<(i64, TerrainGeometry, FootholdPrior)>,
     next_plan_id: i64,
     pub counters: Counters,
     last_message: String,
@@ -284,14 +295,18 @@ impl PlannerNode {
             self.counters.bad_maps += 1;
             format!("TERRAIN_MAP {} rejected: {e}", m.map_id)
         })?;
+        let prior = foothold_prior(m.footholds).map_err(|e| {
+            self.counters.bad_maps += 1;
+            format!("TERRAIN_MAP {} rejected: {e}", m.map_id)
+        })?;
         self.counters.maps += 1;
-        self.map = Some((m.map_id, TerrainGeometry::new(&objects)));
+        self.map = Some((m.map_id, TerrainGeometry::new(&objects), prior));
         Ok(())
     }
 
     /// The id of the map in use, if any.
     pub fn map_id(&self) -> Option<i64> {
-        self.map.as_ref().map(|(id, _)| *id)
+        self.map.as_ref().map(|(id, _, _)| *id)
     }
 
     /// Answers one FOOTSTEP_PLAN_REQUEST. Never panics: malformed input and
@@ -375,10 +390,15 @@ impl PlannerNode {
             }
         };
         let inline;
+        let mut request = request;
         let terrain = match m.terrain_source {
-            footstep_plan_request_t::TERRAIN_INLINE => match from_terrain_map(&m.terrain) {
-                Ok(objects) => {
+            footstep_plan_request_t::TERRAIN_INLINE => match from_terrain_map(&m.terrain)
+                .map_err(|e| e.to_string())
+                .and_then(|objects| Ok((objects, foothold_prior(m.terrain.footholds)?)))
+            {
+                Ok((objects, prior)) => {
                     inline = TerrainGeometry::new(&objects);
+                    request.foothold_prior = prior;
                     &inline
                 }
                 Err(e) => {
@@ -393,7 +413,10 @@ impl PlannerNode {
                 }
             },
             footstep_plan_request_t::TERRAIN_FROM_MAP => match &self.map {
-                Some((_, t)) => t,
+                Some((_, t, prior)) => {
+                    request.foothold_prior = *prior;
+                    t
+                }
                 None => {
                     return (
                         m.request_id,

@@ -2,7 +2,9 @@
 //! budget, and the planner keeps serving (driven through the step core
 //! `PlannerNode` with encoded messages, no sockets).
 
-use lcmtypes::foothold::{footstep_plan_request_t, footstep_plan_t, footstep_t};
+use lcmtypes::foothold::{
+    foothold_t, footstep_plan_request_t, footstep_plan_t, footstep_t, terrain_map_t,
+};
 use lcmtypes::Message;
 use planner::io::{foot_to_msg, parameters_to_msg, PlannerNode};
 use planner::{
@@ -368,4 +370,38 @@ fn mutated_requests_never_panic_and_always_get_an_answer() {
         "only {decoded} mutations decoded; the test exercises too little planning"
     );
     assert_eq!(node.counters.requests, 400);
+}
+
+/// A TERRAIN_MAP that says the footholds are unknown (the sim's `lines-unknown`) makes
+/// every step of a plan on it expect the full sole and explore; one with a code nobody
+/// knows is refused and the map in use stays.
+#[test]
+fn a_map_without_footholds_plans_full_soles_that_explore() {
+    let mut node = PlannerNode::new();
+    let s = scenario::embedded("lines").unwrap();
+    let mut map = to_terrain_map(&s.terrain, 5, 3);
+    map.footholds = terrain_map_t::FOOTHOLDS_UNKNOWN;
+    node.on_terrain_map(&map.encode().unwrap()).unwrap();
+    let mut m = request("lines", [2.85, 0.0, 0.0]);
+    m.terrain_source = footstep_plan_request_t::TERRAIN_FROM_MAP;
+    m.terrain = Default::default();
+    let p = answer(&mut node, &m);
+    assert_eq!(p.status, footstep_plan_t::STATUS_OK, "{}", p.reason);
+    assert!(p.steps.iter().all(|st| st.explore
+        && st.expected_foothold.kind == foothold_t::KIND_UNKNOWN
+        && st.expected_foothold.num_vertices >= 4));
+    // The same terrain with its footholds from the map plans lines.
+    map.footholds = terrain_map_t::FOOTHOLDS_FROM_MAP;
+    map.map_id = 4;
+    node.on_terrain_map(&map.encode().unwrap()).unwrap();
+    let p = answer(&mut node, &m);
+    assert!(p
+        .steps
+        .iter()
+        .any(|st| st.expected_foothold.kind == foothold_t::KIND_LINE));
+    map.footholds = 7;
+    map.map_id = 5;
+    let e = node.on_terrain_map(&map.encode().unwrap()).unwrap_err();
+    assert!(e.contains("footholds 7"), "{e}");
+    assert_eq!(node.map_id(), Some(4));
 }

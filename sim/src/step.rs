@@ -377,11 +377,16 @@ impl Sim {
 
     /// TERRAIN_MAP: the scenario's terrain with its map errors applied.
     pub fn terrain_map(&self) -> terrain_map_t {
-        scenario::terrain_map::to_terrain_map(
+        let mut map = scenario::terrain_map::to_terrain_map(
             &self.scenario.published_terrain(),
             self.utime(),
             self.terrain_version,
-        )
+        );
+        map.footholds = match self.scenario.plan.footholds {
+            scenario::FootholdPrior::Unknown => terrain_map_t::FOOTHOLDS_UNKNOWN,
+            _ => terrain_map_t::FOOTHOLDS_FROM_MAP,
+        };
+        map
     }
 
     /// One tick: joint torques from `actuation`, pushes, one physics step,
