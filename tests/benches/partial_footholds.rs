@@ -25,7 +25,7 @@ struct Row {
     controller_config: Option<&'static str>,
 }
 
-const ROWS: [Row; 6] = [
+const ROWS: [Row; 7] = [
     Row {
         name: "lines",
         scenario: "lines",
@@ -34,6 +34,11 @@ const ROWS: [Row; 6] = [
     Row {
         name: "lines-map-error",
         scenario: "lines-map-error",
+        controller_config: None,
+    },
+    Row {
+        name: "lines-unknown",
+        scenario: "lines-unknown",
         controller_config: None,
     },
     Row {
