@@ -508,13 +508,8 @@ impl ControllerCore {
             .safe_area(&support, &out.next_foothold, single_support);
         // A foot in contact on a line or a point cannot hold the foot's roll: it is held
         // flat, and the torso may turn more (see below).
-        let on_hinge = [0, 1].map(|side| {
-            out.in_contact[side]
-                && matches!(
-                    self.footholds[side].kind(),
-                    FootholdKind::Line | FootholdKind::Point
-                )
-        });
+        let on_hinge =
+            [0, 1].map(|side| out.in_contact[side] && self.footholds[side].kind().is_hinge());
         // No lunging (momentum weight high, CMP off the support) in single support on a
         // line or a point: with it, 7 of 18 runs walked `lines` end to end; without it in
         // single support, 8 of 12 (the partial_footholds benchmark). In double support it
@@ -559,7 +554,6 @@ impl ControllerCore {
             contact_points_sole: contact_points,
             cop_desired_sole: cop_desired,
             foot_flat,
-            poor_stance: on_a_hinge,
             swing: out.swing,
             momentum_rate_xy: cmp.linear_momentum_rate.xy(),
             momentum_weight: if lunging {

@@ -136,10 +136,9 @@ pub struct WholeBodyDesired {
     /// The 4 contact points of each foot (sole frame).
     pub contact_points_sole: [[Vector2<f64>; 4]; 2],
     pub cop_desired_sole: [Option<Vector2<f64>>; 2],
-    /// Orientation a support foot is held at (foot flat), when its foothold cannot hold it.
+    /// Orientation a support foot is held at (foot flat), when its foothold cannot hold it;
+    /// any such foot also lets the torso roll and pitch more.
     pub foot_flat: [Option<UnitQuaternion<f64>>; 2],
-    /// A foot in contact stands on a line or a point: the torso may roll and pitch more.
-    pub poor_stance: bool,
     pub swing: Option<(Side, SwingSample)>,
     /// Desired linear momentum rate, x and y from the CMP law [N]; z from the height law.
     pub momentum_rate_xy: Vector2<f64>,
@@ -492,7 +491,7 @@ impl WholeBodyController {
         for side in 0..2 {
             self.foot_task(side, desired, state);
         }
-        let poor = desired.poor_stance;
+        let poor = desired.foot_flat.iter().any(Option::is_some);
         self.orientation_task(TASK_PELVIS, 2, desired.yaw, poor, state);
         self.orientation_task(TASK_CHEST, 3, desired.yaw, poor, state);
         // Posture of the arms and neck.
@@ -667,7 +666,6 @@ mod tests {
             contact_points_sole: [line, sole],
             cop_desired_sole: [None; 2],
             foot_flat: [foot_flat.then_some(level), None],
-            poor_stance: false,
             swing: None,
             momentum_rate_xy: Vector2::zeros(),
             momentum_weight: MomentumWeight::Normal,

@@ -38,6 +38,13 @@ pub enum FootholdKind {
     Unknown,
 }
 
+impl FootholdKind {
+    /// A line or a point: a hinge the contact forces cannot hold the foot's roll on.
+    pub fn is_hinge(self) -> bool {
+        matches!(self, FootholdKind::Line | FootholdKind::Point)
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Footstep {
     pub side: Side,

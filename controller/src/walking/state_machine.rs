@@ -454,10 +454,7 @@ impl Walking {
             Phase::Standing => {}
             Phase::Transfer { step } => {
                 let s = &self.steps[step];
-                let poor_stance = matches!(
-                    self.foothold_kinds[s.side.other().index()],
-                    FootholdKind::Line | FootholdKind::Point
-                );
+                let poor_stance = self.foothold_kinds[s.side.other().index()].is_hinge();
                 let settled = !poor_stance
                     || t_phase >= s.transfer_time + self.settings.max_settle_time
                     || icp.is_none_or(|icp| {
