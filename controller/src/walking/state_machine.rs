@@ -15,6 +15,10 @@ use crate::polygon::{ConvexPolygon, MAX_VERTICES};
 use nalgebra::{Isometry3, Point3, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
+/// The most a replanned ICP reference's first CMP point moves to start where the old
+/// reference was [m].
+const MAX_CONTINUITY_SHIFT: f64 = 0.1;
+
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WalkingSettings {
@@ -44,6 +48,22 @@ pub struct WalkingSettings {
     pub stop_cmp_lead: f64,
     /// Upper bound of that way back [s].
     pub max_stop_transfer_time: f64,
+    /// A stop on full footholds with the feet further than `square_up_tolerance` [m] (or
+    /// 0.2 rad) from side by side, `square_up_width` [m] apart, ends with one more step:
+    /// the foot due to swing comes beside the other, and the robot stands there. Stopped
+    /// in a 0.4 m stride instead, the CoM ran on over the front foot, the trailing knee
+    /// locked straight and its unloaded foot slid and rolled.
+    pub square_up_width: f64,
+    pub square_up_tolerance: f64,
+    /// A stop in a transfer squares up at once only while the ICP is no further than
+    /// this beyond the stance ankle [m]; later the planned step is taken first and the
+    /// square-up follows it. The weight is still shifting, so the ICP runs on: stops
+    /// with it 1.3 cm ahead fell, with it behind the ankle they stood.
+    pub square_up_icp_lead: f64,
+    /// Where the feet cannot square up (a line or point foothold), a stop is honoured at
+    /// the first double support whose ankle-feasible support holds the ICP at least this
+    /// far inside [m]; until then the plan goes on.
+    pub stop_capture_margin: f64,
     /// Explore the footholds of steps that ask for it (off: an ablation; steps are then
     /// walked on their expected footholds as planned).
     pub explore_footholds: bool,
@@ -80,6 +100,10 @@ impl Default for WalkingSettings {
             cmp_ankle_box: None,
             stop_cmp_lead: 0.03,
             max_stop_transfer_time: 3.0,
+            square_up_width: 0.25,
+            square_up_tolerance: 0.08,
+            square_up_icp_lead: 0.0,
+            stop_capture_margin: 0.02,
             explore_footholds: true,
             explore_load_fraction: 0.5,
             min_explore_time: 0.3,
@@ -89,6 +113,19 @@ impl Default for WalkingSettings {
             max_settle_time: 0.5,
         }
     }
+}
+
+/// How a requested stop is honoured, decided at each double support until it is.
+// Made and matched at once while stopping, never stored: the step's size does not matter.
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum StopAction {
+    /// Walk this one step, the trailing foot beside the other, then stand.
+    SquareUp(Footstep),
+    /// Come to rest on the feet as they are.
+    StandHere,
+    /// Not yet: take the planned step (the ICP is already on its way to it).
+    KeepWalking,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -153,6 +190,8 @@ pub struct Walking {
     /// What each planted foot's foothold is (the plan's kind; full at the start).
     foothold_kinds: [FootholdKind; 2],
     stop_requested: bool,
+    /// The plan was replaced by one square-up step to honour a stop.
+    squaring_up: bool,
     /// How long the current to-standing phase lasts [s].
     to_standing_time: f64,
 }
@@ -180,6 +219,7 @@ impl Walking {
             footholds,
             foothold_kinds: [FootholdKind::Full; 2],
             stop_requested: false,
+            squaring_up: false,
             to_standing_time: settings.final_transfer_time,
         }
     }
@@ -231,6 +271,7 @@ impl Walking {
         }
         self.steps = steps;
         self.stop_requested = false;
+        self.squaring_up = false;
         self.begin_transfer(0, time);
         true
     }
@@ -240,6 +281,110 @@ impl Walking {
         if self.phase != Phase::Standing {
             self.stop_requested = true;
         }
+    }
+
+    /// The step that brings `side` beside the other foot, side by side, when the feet are
+    /// not so already and both stand on full footholds; timed like `like`.
+    fn square_up_step(&self, side: Side, like: &Footstep) -> Option<Footstep> {
+        let stance = side.other();
+        if self.foothold_kinds.iter().any(|k| *k != FootholdKind::Full) {
+            return None;
+        }
+        let planted = &self.planted[stance.index()];
+        let sign = if side == Side::Left { 1.0 } else { -1.0 };
+        let offset = Vector3::new(0.0, sign * self.settings.square_up_width, 0.0);
+        let target = planted * nalgebra::Translation3::from(offset);
+        let now = &self.planted[side.index()];
+        let apart = (now.translation.vector - target.translation.vector)
+            .xy()
+            .norm();
+        let turned = now.rotation.angle_to(&target.rotation);
+        if apart <= self.settings.square_up_tolerance && turned <= 0.2 {
+            return None;
+        }
+        Some(Footstep {
+            side,
+            sole_pose: target,
+            foothold: self.footholds[side.index()],
+            foothold_kind: FootholdKind::Full,
+            explore: false,
+            ..*like
+        })
+    }
+
+    /// Honour a stop by walking one square-up step instead of the rest of the plan. In a
+    /// transfer the weight shift goes on as timed (restarting it let the ICP run past the
+    /// stance foot before the lift-off); after a touchdown a new transfer begins. The new
+    /// ICP reference starts where the old one is: the plan is linear in its first CMP
+    /// point, which is moved (by at most `MAX_CONTINUITY_SHIFT`) to make it so.
+    fn begin_square_up(&mut self, step: Footstep, time: f64) {
+        let in_transfer = matches!(self.phase, Phase::Transfer { .. });
+        let tau = self.plan_time(time);
+        let icp_now = self.icp_plan.evaluate(tau).icp;
+        let start_cmp = if in_transfer {
+            self.icp_plan.evaluate(0.0).cmp
+        } else {
+            self.cmp_now(time)
+        };
+        self.steps.clear();
+        self.steps.push(step);
+        self.squaring_up = true;
+        self.phase = Phase::Transfer { step: 0 };
+        let tau = if in_transfer {
+            tau
+        } else {
+            self.phase_start = time;
+            self.plan_start = time;
+            0.0
+        };
+        let base = self.plan_from(0, start_cmp);
+        let gap = icp_now - base.evaluate(tau).icp;
+        let probe = self.plan_from(0, start_cmp + Vector2::new(1.0, 0.0));
+        let gain = probe.evaluate(tau).icp.x - base.evaluate(tau).icp.x;
+        self.icp_plan = if gain > 1e-6 && gap.norm() / gain <= MAX_CONTINUITY_SHIFT {
+            self.plan_from(0, start_cmp + gap / gain)
+        } else {
+            base
+        };
+    }
+
+    /// How to honour the stop now, in double support with `next` the foot due to swing
+    /// and `like` the step whose timing a square-up takes; `in_transfer` when the weight
+    /// is already shifting onto the other foot.
+    fn stop_action(
+        &self,
+        next: Side,
+        like: &Footstep,
+        in_transfer: bool,
+        time: f64,
+        icp: Option<Vector2<f64>>,
+    ) -> StopAction {
+        match self.square_up_step(next, like) {
+            Some(step) if !in_transfer || self.stance_holds_icp(next.other(), time, icp) => {
+                StopAction::SquareUp(step)
+            }
+            Some(_) => StopAction::KeepWalking,
+            None if self.can_stop(time, icp) => StopAction::StandHere,
+            None => StopAction::KeepWalking,
+        }
+    }
+
+    /// Whether the ICP (measured, else the reference) is still no further than
+    /// `square_up_icp_lead` beyond the `stance` ankle, front or back.
+    fn stance_holds_icp(&self, stance: Side, time: f64, icp: Option<Vector2<f64>>) -> bool {
+        let icp = icp.unwrap_or_else(|| self.icp_plan.evaluate(self.plan_time(time)).icp);
+        let pose = &self.planted[stance.index()];
+        let local = pose.inverse_transform_point(&Point3::new(icp.x, icp.y, pose.translation.z));
+        local.x.abs() <= self.settings.square_up_icp_lead
+    }
+
+    /// Whether the robot can come to rest on the feet it has: the ICP (measured, else the
+    /// reference) is `stop_capture_margin` inside their ankle-feasible support.
+    fn can_stop(&self, time: f64, icp: Option<Vector2<f64>>) -> bool {
+        let icp = icp.unwrap_or_else(|| self.icp_plan.evaluate(self.plan_time(time)).icp);
+        let support = self.support_polygon([true, true], self.settings.cmp_ankle_box);
+        support.contains(&icp)
+            && support.signed_distance(&icp) <= -self.settings.stop_capture_margin
     }
 
     fn cmp_now(&self, time: f64) -> Vector2<f64> {
@@ -421,14 +566,22 @@ impl Walking {
             .unwrap_or_else(|_| hold_at(self.settings.omega0, end))
     }
 
-    fn support_polygon(&self, in_contact: [bool; 2]) -> ConvexPolygon {
+    /// The hull of the footholds in contact (world x, y), each cut to `ankle_box` when given.
+    fn support_polygon(&self, in_contact: [bool; 2], ankle_box: Option<[f64; 2]>) -> ConvexPolygon {
         let mut pts = [Vector2::zeros(); MAX_VERTICES];
         let mut n = 0;
         for side in 0..2 {
             if !in_contact[side] {
                 continue;
             }
-            for p in self.footholds[side].vertices() {
+            let hold = &self.footholds[side];
+            let region = match ankle_box {
+                Some([hx, hy]) if !hold.clipped_to_box(hx, hy).is_empty() => {
+                    hold.clipped_to_box(hx, hy)
+                }
+                _ => *hold,
+            };
+            for p in region.vertices() {
                 if n < pts.len() {
                     pts[n] = (self.planted[side] * Point3::new(p.x, p.y, 0.0))
                         .coords
@@ -461,7 +614,11 @@ impl Walking {
                         let reference = self.icp_plan.evaluate(self.plan_time(time)).icp;
                         (icp - reference).norm() <= self.settings.settle_tolerance
                     });
-                if self.stop_requested {
+                let stop = (self.stop_requested && !self.squaring_up)
+                    .then(|| self.stop_action(s.side, s, true, time, icp));
+                if let Some(StopAction::SquareUp(square_up)) = stop {
+                    self.begin_square_up(square_up, time);
+                } else if stop == Some(StopAction::StandHere) {
                     self.begin_to_standing(time);
                 } else if t_phase >= s.transfer_time && settled {
                     let s = &self.steps[step];
@@ -491,14 +648,21 @@ impl Walking {
                     self.planted[s.side.index()] = feet[s.side.index()].sole_pose;
                     self.footholds[s.side.index()] = s.foothold;
                     self.foothold_kinds[s.side.index()] = s.foothold_kind;
-                    if step + 1 < self.steps.len() && !self.stop_requested {
+                    let stop = (self.stop_requested && !self.squaring_up)
+                        .then(|| self.stop_action(s.side.other(), &s, false, time, icp));
+                    let walk_on = step + 1 < self.steps.len()
+                        && !self.squaring_up
+                        && matches!(stop, None | Some(StopAction::KeepWalking));
+                    if let Some(StopAction::SquareUp(square_up)) = stop {
+                        self.begin_square_up(square_up, time);
+                    } else if walk_on {
                         if s.explore && self.settings.explore_footholds {
                             self.begin_explore(step + 1, time);
                         } else {
                             self.begin_transfer(step + 1, time);
                         }
                     } else {
-                        plan_finished = step + 1 >= self.steps.len();
+                        plan_finished = step + 1 >= self.steps.len() && !self.stop_requested;
                         self.begin_to_standing(time);
                     }
                 }
@@ -506,7 +670,7 @@ impl Walking {
             Phase::Explore { step } => {
                 let landed = self.steps[step - 1].side.index();
                 let explored = t_phase >= self.settings.min_explore_time && !feet[landed].exploring;
-                if self.stop_requested {
+                if self.stop_requested && self.can_stop(time, icp) {
                     self.begin_to_standing(time);
                 } else if explored || t_phase >= self.settings.max_explore_time {
                     self.begin_transfer(step, time);
@@ -519,6 +683,7 @@ impl Walking {
                     self.plan_start = time;
                     self.steps.clear();
                     self.stop_requested = false;
+                    self.squaring_up = false;
                     self.icp_plan = hold_at(
                         self.settings.omega0,
                         midpoint(&self.planted, &self.footholds, self.settings.cmp_ankle_box),
@@ -580,7 +745,7 @@ impl Walking {
             in_contact,
             swing,
             icp,
-            support_polygon: self.support_polygon(in_contact),
+            support_polygon: self.support_polygon(in_contact, None),
             next_foothold,
             motion_direction,
             touchdown,
@@ -768,6 +933,81 @@ mod tests {
         }
     }
 
+    /// Walk a 6-step plan of 0.3 m strides and request a stop when `stop_when` says so;
+    /// the swings started after the stop, and the walking at the end.
+    fn walk_and_stop(
+        kind: FootholdKind,
+        mut stop_when: impl FnMut(&WalkingOutput, f64) -> bool,
+    ) -> (usize, Walking) {
+        let mut feet = standing_feet();
+        let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
+        let plan: Vec<Footstep> = (0..6)
+            .map(|i| {
+                let side = if i % 2 == 0 { Side::Left } else { Side::Right };
+                let y = if i % 2 == 0 { 0.12 } else { -0.12 };
+                Footstep {
+                    foothold_kind: kind,
+                    ..step(side, 0.3 * (i + 1) as f64, y)
+                }
+            })
+            .collect();
+        assert!(w.start_plan(plan, 0.0));
+        let (dt, mut t) = (1e-3, 0.0);
+        let (mut stopped, mut swings_after_stop, mut swing_start) = (false, 0, None);
+        while t < 8.0 {
+            t += dt;
+            let out = w.step(t, &feet, None);
+            if stopped && swing_start.is_none() && matches!(out.phase, Phase::Swing { .. }) {
+                swings_after_stop += 1;
+            }
+            follow_swing(&mut feet, &out, &mut swing_start, t);
+            if out.touchdown.is_some() {
+                swing_start = None;
+            }
+            if !stopped && stop_when(&out, t) {
+                w.request_stop();
+                stopped = true;
+            }
+        }
+        assert!(stopped && w.is_standing());
+        (swings_after_stop, w)
+    }
+
+    /// Late in a transfer the ICP reference is already past the stance ankle: the
+    /// planned step is taken, then the square-up.
+    #[test]
+    fn a_stop_late_in_a_transfer_takes_the_planned_step_then_squares_up() {
+        let mut transfer_start = None;
+        let (swings, w) = walk_and_stop(FootholdKind::Full, |out, t| {
+            if out.phase != (Phase::Transfer { step: 2 }) {
+                return false;
+            }
+            let t0 = *transfer_start.get_or_insert(t);
+            t - t0 > 0.2
+        });
+        assert_eq!(swings, 2);
+        let [l, r] = w.planted().map(|p| p.translation.vector);
+        // step 2 put the left foot at 0.9; the right came beside it
+        assert!(
+            (l.x - 0.9).abs() < 1e-9 && (r.x - 0.9).abs() < 1e-9,
+            "{l:?} {r:?}"
+        );
+    }
+
+    /// On line footholds there is no square-up: the stop stands in double support.
+    #[test]
+    fn a_stop_on_lines_stands_where_the_feet_are() {
+        let (swings, w) = walk_and_stop(FootholdKind::Line, |out, _| {
+            out.phase == (Phase::Swing { step: 1 })
+        });
+        assert_eq!(swings, 0);
+        let [l, r] = w.planted().map(|p| p.translation.vector);
+        assert!(
+            (l.x - 0.3).abs() < 1e-9 && (r.x - 0.6).abs() < 1e-9,
+            "{l:?} {r:?}"
+        );
+    }
+
     #[test]
     fn stop_request_ends_at_double_support() {
         let feet = standing_feet();
@@ -782,8 +1022,8 @@ mod tests {
         assert!(out.swing.is_none());
     }
 
-    /// A stop during a swing lets the foot land, then brings the ICP back between the
-    /// feet from where its reference was, without a jump, and to rest.
+    /// A stop during a swing lets the foot land, squares the trailing foot up beside it,
+    /// and brings the ICP to rest between the feet, its reference without a jump.
     #[test]
     fn a_stop_in_swing_returns_the_icp_continuously_and_comes_to_rest() {
         let mut feet = standing_feet();
@@ -802,9 +1042,13 @@ mod tests {
         let mut stopped = false;
         let mut largest_jump: f64 = 0.0;
         let mut swing_start = None;
+        let mut swings_after_stop = 0;
         while t < 8.0 {
             t += dt;
             let out = w.step(t, &feet, None);
+            if stopped && swing_start.is_none() && matches!(out.phase, Phase::Swing { .. }) {
+                swings_after_stop += 1;
+            }
             if let Some(elapsed) = follow_swing(&mut feet, &out, &mut swing_start, t) {
                 // Stop in the middle of the second swing.
                 if !stopped && out.phase == (Phase::Swing { step: 1 }) && elapsed > 0.3 {
@@ -821,9 +1065,15 @@ mod tests {
             last_icp = Some(out.icp.icp);
         }
         assert!(stopped && w.is_standing());
-        // Two steps taken: the feet are at 0.3 and 0.6.
-        let mid = (w.planted()[0].translation.vector + w.planted()[1].translation.vector) / 2.0;
-        assert!((mid.x - 0.45).abs() < 1e-9, "stopped where {mid:?}");
+        // Two steps taken, the right foot at 0.6; then one square-up step brings the left
+        // foot beside it, `square_up_width` across.
+        assert_eq!(swings_after_stop, 1);
+        let [l, r] = w.planted().map(|p| p.translation.vector);
+        assert!(
+            (l.x - 0.6).abs() < 1e-9 && (r.x - 0.6).abs() < 1e-9,
+            "{l:?} {r:?}"
+        );
+        assert!((l.y - r.y - WalkingSettings::default().square_up_width).abs() < 1e-9);
         // At 1 kHz a continuous reference moves well under a millimetre a tick.
         assert!(largest_jump < 1e-3, "ICP reference jumped {largest_jump} m");
         let end = w.step(t + dt, &feet, None);
