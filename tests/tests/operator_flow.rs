@@ -4,11 +4,16 @@
 //! and SIM_TRUTH; everything runs as separate processes over LCM.
 
 use anyhow::{ensure, Context, Result};
-use foothold_tests::session::{plan_in_mid_feet, Session, StepSpec};
+use foothold_tests::session::{angle_diff, plan_in_mid_feet, yaw, Session, StepSpec};
 use std::path::PathBuf;
 
 /// `foothold plan --goal 2,0,0`, saved to a file of this test's own.
 fn plan_to_file(s: &Session, tag: &str) -> Result<PathBuf> {
+    plan_goal_to_file(s, tag, "2,0,0")
+}
+
+/// `foothold plan --goal GOAL`, saved to a file of this test's own.
+fn plan_goal_to_file(s: &Session, tag: &str, goal: &str) -> Result<PathBuf> {
     let dir = std::env::temp_dir().join(format!("foothold-operator-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
     let plan_file = dir.join("plan.json");
@@ -16,7 +21,7 @@ fn plan_to_file(s: &Session, tag: &str) -> Result<PathBuf> {
     let shown = s.operator(&[
         "plan",
         "--goal",
-        "2,0,0",
+        goal,
         "--save",
         plan_file.to_str().context("temp path is UTF-8")?,
         "--png",
@@ -124,14 +129,11 @@ fn plan_commit_walk_and_refusals() -> Result<()> {
     Ok(())
 }
 
-/// STOP_WALKING from the operator tool mid-plan: no new swing starts, the robot comes
-/// to standing in the stance it has, and does not fall.
-///
-/// Not yet reliable, kept visible: the stop is honoured (no swing starts after it), but
-/// on the way back to standing from 0.4 m steps the trailing leg is near full stretch;
-/// it passed 39 of 40 runs alone and fell once in the full suite.
+/// STOP_WALKING from the operator tool mid-plan: the walk ends at the next touchdown
+/// with one square-up step (two when the stop comes late in a weight shift, when the
+/// planned step must first catch the ICP), and the robot stands, feet side by side
+/// (judged from SIM_TRUTH), without falling.
 #[test]
-#[ignore = "passes 39 of 40 runs alone but fell once in the full suite: after a mid-plan stop from 0.4 m steps the trailing leg is near full stretch (issue 9 stays open); run with --ignored"]
 fn stop_ends_walking_at_double_support() -> Result<()> {
     let mut s = Session::start_with("flat", 40.0, &[], true)?;
     s.wait_standing(1.0)?;
@@ -153,23 +155,80 @@ fn stop_ends_walking_at_double_support() -> Result<()> {
         .with_context(|| format!("no stop time in {sent:?}"))?;
     eprintln!("stop sent at sim time {stop_time:.3} s, after {swings} swings");
     let t = s.time();
-    let starts = run_timing_swings(&mut s, t + 4.0, &mut last_state)?;
-    // A swing may begin while the message is on its way (a few ticks), none after.
-    let late: Vec<&f64> = starts.iter().filter(|t| **t > stop_time + 0.02).collect();
+    let starts = run_timing_swings(&mut s, t + 5.0, &mut last_state)?;
+    // A swing may begin while the message is on its way (a few ticks); after it, only
+    // the steps that honour the stop, each a swing and a weight shift long.
+    let after: Vec<&f64> = starts.iter().filter(|t| **t > stop_time + 0.02).collect();
     let st = s.status.clone().context("no status")?;
+    ensure!(!s.fell, "the robot fell");
     ensure!(
         st.state_name == "standing",
         "not standing after stop: {}",
         st.state_name
     );
     ensure!(
-        late.is_empty(),
-        "swings started at {late:?} s after the stop at {stop_time:.3} s"
+        after.len() <= 2 && after.iter().all(|t| **t < stop_time + 2.0),
+        "swings started at {after:?} s after the stop at {stop_time:.3} s"
     );
     ensure!(
-        (swings as i32) < planned,
-        "the stop came too late to test ({swings} of {planned} steps)"
+        swings as i32 + (after.len() as i32) < planned,
+        "the stop came too late to test ({swings} + {} of {planned} steps)",
+        after.len()
     );
-    ensure!(!s.fell, "the robot fell");
+    ensure_side_by_side(&s)
+}
+
+/// The true feet side by side: the left foot beside the right, in the right foot's frame,
+/// at the square-up width of 0.25 m.
+fn ensure_side_by_side(s: &Session) -> Result<()> {
+    let [left, right] = s.true_feet()?;
+    let beside = right.inverse() * left;
+    let (x, y) = (beside.translation.x, beside.translation.y);
+    let turned = angle_diff(yaw(&left), yaw(&right));
+    eprintln!(
+        "stopped with the left foot at ({x:.3}, {y:.3}) m from the right, {:.1} deg",
+        turned.to_degrees()
+    );
+    ensure!(
+        x.abs() < 0.05 && (y - 0.25).abs() < 0.05 && turned < 5f64.to_radians(),
+        "feet not side by side at the end: left at ({x:.3}, {y:.3}) m, {:.1} deg from the right",
+        turned.to_degrees()
+    );
+    Ok(())
+}
+
+/// Stops in every part of the stride: early and late in a weight shift, and in a swing,
+/// each in a session of its own walking the same plan. Each must end standing, feet side
+/// by side, with at most two more swings.
+#[test]
+fn stops_anywhere_in_the_stride_end_standing_square() -> Result<()> {
+    // Seconds after the commit: the walk starts about 1.1 s in, the weight shift onto
+    // the left foot's first step ends at about 2.1 s and the next swing lands at 2.8 s.
+    for after_commit in [2.0, 2.15, 2.5, 3.05] {
+        let mut s = Session::start_with("flat", 40.0, &[], true)?;
+        s.wait_standing(1.0)?;
+        let plan = plan_to_file(&s, &format!("anywhere{after_commit}"))?;
+        s.operator(&["commit", plan.to_str().context("temp path is UTF-8")?])?;
+        let mut last_state = String::new();
+        let t = s.time();
+        let swings = run_counting_swings(&mut s, t + after_commit, &mut last_state)?;
+        let phase = last_state.clone();
+        s.stop_walking()?;
+        let stop_time = s.time();
+        let starts = run_timing_swings(&mut s, stop_time + 5.0, &mut last_state)?;
+        let after = starts.iter().filter(|t| **t > stop_time + 0.02).count();
+        eprintln!(
+            "stop {after_commit} s after the commit, in {phase}, after {swings} swings; \
+             {after} more"
+        );
+        let st = s.status.clone().context("no status")?;
+        ensure!(!s.fell, "stop at {after_commit} s: the robot fell");
+        ensure!(
+            st.state_name == "standing" && after <= 2,
+            "stop at {after_commit} s: {} with {after} swings after the stop",
+            st.state_name
+        );
+        ensure_side_by_side(&s)?;
+    }
     Ok(())
 }

@@ -56,8 +56,8 @@ pub enum Command {
     ///
     /// Without PLAN it commits the last plan `plan` saved.
     Commit(CommitArgs),
-    /// Tell the controller to stop walking at the next double support
-    /// (STOP_WALKING).
+    /// Tell the controller to stop walking (STOP_WALKING): at the next touchdown the
+    /// trailing foot steps beside the other and the robot stands.
     Stop(StopArgs),
     /// Push the simulated robot: a force in world axes for a duration
     /// (SIM_COMMAND).

@@ -662,7 +662,7 @@ impl Walking {
                             self.begin_transfer(step + 1, time);
                         }
                     } else {
-                        plan_finished = step + 1 >= self.steps.len() && !self.stop_requested;
+                        plan_finished = step + 1 >= self.steps.len() && !self.squaring_up;
                         self.begin_to_standing(time);
                     }
                 }
