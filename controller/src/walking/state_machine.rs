@@ -55,6 +55,9 @@ pub struct WalkingSettings {
     /// locked straight and its unloaded foot slid and rolled.
     pub square_up_width: f64,
     pub square_up_tolerance: f64,
+    /// Off: a stop stands in the first double support that holds the ICP, as on lines,
+    /// without the square-up (for a robot whose ankles can stop a full stride).
+    pub square_up_on_stop: bool,
     /// A stop in a transfer squares up at once only while the ICP is no further than
     /// this beyond the stance ankle [m]; later the planned step is taken first and the
     /// square-up follows it. The weight is still shifting, so the ICP runs on: stops
@@ -102,6 +105,7 @@ impl Default for WalkingSettings {
             max_stop_transfer_time: 3.0,
             square_up_width: 0.25,
             square_up_tolerance: 0.08,
+            square_up_on_stop: true,
             square_up_icp_lead: 0.0,
             stop_capture_margin: 0.02,
             explore_footholds: true,
@@ -287,7 +291,9 @@ impl Walking {
     /// not so already and both stand on full footholds; timed like `like`.
     fn square_up_step(&self, side: Side, like: &Footstep) -> Option<Footstep> {
         let stance = side.other();
-        if self.foothold_kinds.iter().any(|k| *k != FootholdKind::Full) {
+        if !self.settings.square_up_on_stop
+            || self.foothold_kinds.iter().any(|k| *k != FootholdKind::Full)
+        {
             return None;
         }
         let planted = &self.planted[stance.index()];
@@ -937,10 +943,11 @@ mod tests {
     /// the swings started after the stop, and the walking at the end.
     fn walk_and_stop(
         kind: FootholdKind,
+        settings: WalkingSettings,
         mut stop_when: impl FnMut(&WalkingOutput, f64) -> bool,
     ) -> (usize, Walking) {
         let mut feet = standing_feet();
-        let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
+        let mut w = Walking::new(settings, &feet, [sole(), sole()], 0.0);
         let plan: Vec<Footstep> = (0..6)
             .map(|i| {
                 let side = if i % 2 == 0 { Side::Left } else { Side::Right };
@@ -978,13 +985,14 @@ mod tests {
     #[test]
     fn a_stop_late_in_a_transfer_takes_the_planned_step_then_squares_up() {
         let mut transfer_start = None;
-        let (swings, w) = walk_and_stop(FootholdKind::Full, |out, t| {
-            if out.phase != (Phase::Transfer { step: 2 }) {
-                return false;
-            }
-            let t0 = *transfer_start.get_or_insert(t);
-            t - t0 > 0.2
-        });
+        let (swings, w) =
+            walk_and_stop(FootholdKind::Full, WalkingSettings::default(), |out, t| {
+                if out.phase != (Phase::Transfer { step: 2 }) {
+                    return false;
+                }
+                let t0 = *transfer_start.get_or_insert(t);
+                t - t0 > 0.2
+            });
         assert_eq!(swings, 2);
         let [l, r] = w.planted().map(|p| p.translation.vector);
         // step 2 put the left foot at 0.9; the right came beside it
@@ -994,18 +1002,28 @@ mod tests {
         );
     }
 
-    /// On line footholds there is no square-up: the stop stands in double support.
+    /// On line footholds, or with the square-up switched off, the stop stands in the
+    /// double support after the swing under way.
     #[test]
     fn a_stop_on_lines_stands_where_the_feet_are() {
-        let (swings, w) = walk_and_stop(FootholdKind::Line, |out, _| {
-            out.phase == (Phase::Swing { step: 1 })
-        });
-        assert_eq!(swings, 0);
-        let [l, r] = w.planted().map(|p| p.translation.vector);
-        assert!(
-            (l.x - 0.3).abs() < 1e-9 && (r.x - 0.6).abs() < 1e-9,
-            "{l:?} {r:?}"
-        );
+        let no_square_up = WalkingSettings {
+            square_up_on_stop: false,
+            ..WalkingSettings::default()
+        };
+        for (kind, settings) in [
+            (FootholdKind::Line, WalkingSettings::default()),
+            (FootholdKind::Full, no_square_up),
+        ] {
+            let (swings, w) = walk_and_stop(kind, settings, |out, _| {
+                out.phase == (Phase::Swing { step: 1 })
+            });
+            assert_eq!(swings, 0, "{kind:?}");
+            let [l, r] = w.planted().map(|p| p.translation.vector);
+            assert!(
+                (l.x - 0.3).abs() < 1e-9 && (r.x - 0.6).abs() < 1e-9,
+                "{l:?} {r:?}"
+            );
+        }
     }
 
     #[test]
