@@ -394,10 +394,18 @@ pub fn text(s: &RunSummary) -> String {
         s.plans_rejected,
         if s.lunged { ", lunged" } else { "" }
     );
+    // No exploration (flat ground) leaves no CoP tracking to report, not a NaN.
+    let tracking = if s.exploration_cop_error_rms_m.is_finite() {
+        format!(
+            "CoP tracking while exploring {:.1} cm RMS",
+            s.exploration_cop_error_rms_m * 1e2
+        )
+    } else {
+        "no exploration".to_string()
+    };
     let _ = writeln!(
         o,
-        "CoP tracking while exploring {:.1} cm RMS, CMP up to {:.1} cm from the CoP",
-        s.exploration_cop_error_rms_m * 1e2,
+        "{tracking}, CMP up to {:.1} cm from the CoP",
         s.cmp_cop_max_m * 1e2
     );
     if !s.explorations.is_empty() {
@@ -569,6 +577,37 @@ mod tests {
         assert!((r.final_mid_feet.unwrap()[0] - 0.5).abs() < 1e-12);
         assert!((r.distance_to_goal_m.unwrap() - 0.5).abs() < 1e-12);
         assert!(text(&r).contains("steps 3 of 4"));
+    }
+
+    #[test]
+    fn a_walk_without_exploration_says_so_instead_of_nan() {
+        let full = vec![
+            [-0.09, -0.067],
+            [0.17, -0.067],
+            [0.17, 0.067],
+            [-0.09, 0.067],
+        ];
+        let s = LogSeries {
+            status: (0..3)
+                .map(|k| {
+                    status(
+                        1_000_000 + k * 100_000,
+                        0,
+                        foot_status_t::EXPLORE_NONE,
+                        0.0,
+                        full.clone(),
+                    )
+                })
+                .collect(),
+            truth: vec![],
+            terrain: None,
+            undecodable: 0,
+        };
+        let r = summarize(&s, "flat", None);
+        assert!(r.explorations.is_empty());
+        let shown = text(&r);
+        assert!(shown.contains("no exploration, CMP up to"), "{shown}");
+        assert!(!shown.contains("NaN"), "{shown}");
     }
 
     #[test]
