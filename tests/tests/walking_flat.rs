@@ -125,9 +125,8 @@ fn turns_90_degrees_in_place() -> Result<()> {
     walk("turn 90 deg", &steps, 0.6, 0.25, 2.0)
 }
 
-/// Known failure, kept visible: lateral steps saturate Atlas's ankle roll (45 N m in this
-/// model), which the QP does not yet know about, and the robot falls on the third step.
-/// Run it with `cargo test --release -p foothold-tests -- --ignored`.
+/// Ten lateral steps, 1 m to the left. They load the ankle roll (45 N m in this model), so
+/// the contact points and the CMP are kept where the ankles can hold them.
 #[test]
 fn walks_one_metre_sideways() -> Result<()> {
     let steps: Vec<StepSpec> = (0..10)
