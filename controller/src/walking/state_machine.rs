@@ -939,6 +939,15 @@ mod tests {
         }
     }
 
+    /// The planted feet are at these x [left, right].
+    fn assert_feet_at(w: &Walking, left_x: f64, right_x: f64) {
+        let [l, r] = w.planted().map(|p| p.translation.vector);
+        assert!(
+            (l.x - left_x).abs() < 1e-9 && (r.x - right_x).abs() < 1e-9,
+            "feet at {l:?} {r:?}"
+        );
+    }
+
     /// Walk a 6-step plan of 0.3 m strides and request a stop when `stop_when` says so;
     /// the swings started after the stop, and the walking at the end.
     fn walk_and_stop(
@@ -994,12 +1003,8 @@ mod tests {
                 t - t0 > 0.2
             });
         assert_eq!(swings, 2);
-        let [l, r] = w.planted().map(|p| p.translation.vector);
         // step 2 put the left foot at 0.9; the right came beside it
-        assert!(
-            (l.x - 0.9).abs() < 1e-9 && (r.x - 0.9).abs() < 1e-9,
-            "{l:?} {r:?}"
-        );
+        assert_feet_at(&w, 0.9, 0.9);
     }
 
     /// On line footholds, or with the square-up switched off, the stop stands in the
@@ -1018,11 +1023,7 @@ mod tests {
                 out.phase == (Phase::Swing { step: 1 })
             });
             assert_eq!(swings, 0, "{kind:?}");
-            let [l, r] = w.planted().map(|p| p.translation.vector);
-            assert!(
-                (l.x - 0.3).abs() < 1e-9 && (r.x - 0.6).abs() < 1e-9,
-                "{l:?} {r:?}"
-            );
+            assert_feet_at(&w, 0.3, 0.6);
         }
     }
 
