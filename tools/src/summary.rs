@@ -503,14 +503,19 @@ mod tests {
         m
     }
 
-    #[test]
-    fn explorations_falls_and_foothold_errors() {
-        let full = vec![
+    /// The whole sole as a foot status carries it (sole frame) [m].
+    fn full_sole() -> Vec<[f64; 2]> {
+        vec![
             [-0.09, -0.067],
             [0.17, -0.067],
             [0.17, 0.067],
             [-0.09, 0.067],
-        ];
+        ]
+    }
+
+    #[test]
+    fn explorations_falls_and_foothold_errors() {
+        let full = full_sole();
         // The controller cropped to the front half; the truth is a line at x = 0.05.
         let front = vec![[0.03, -0.067], [0.17, -0.067], [0.17, 0.067], [0.03, 0.067]];
         let line = vec![[0.05, -0.06], [0.05, 0.06]];
@@ -581,12 +586,7 @@ mod tests {
 
     #[test]
     fn a_walk_without_exploration_says_so_instead_of_nan() {
-        let full = vec![
-            [-0.09, -0.067],
-            [0.17, -0.067],
-            [0.17, 0.067],
-            [-0.09, 0.067],
-        ];
+        let full = full_sole();
         let s = LogSeries {
             status: (0..3)
                 .map(|k| {
