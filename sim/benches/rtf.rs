@@ -3,8 +3,9 @@
 //! solver iterations.
 //!
 //! 1. in-process: `Sim::step` under a joint PD hold (physics, sensors, truth);
-//! 2. the `sim` process in lockstep with `sim-pd-hold` over LCM, blocking on the
-//!    socket, and busy-polling it (`--spin-us`, how a dedicated-core sim runs);
+//! 2. the `sim` process in lockstep with `sim-pd-hold` over LCM: both blocking on
+//!    the socket; both busy-polling it (`--spin-us`); and the sim blocking while the
+//!    controller busy-polls for the next state (how a dedicated-core controller runs);
 //! 3. PyBullet: `stepSimulation` under a PD computed in Python.
 //!
 //! Run: `cargo bench -p sim --bench rtf` (needs the project venv with
@@ -20,6 +21,9 @@ use sim::step::{Actuation, Sim, SimSettings};
 const TICKS: usize = 5000;
 /// Busy-poll window of the lockstep process pair: longer than one answer takes.
 const PROCESS_SPIN_US: u64 = 300;
+/// The controller's busy-poll window when only it polls: longer than a sim tick takes,
+/// p99 included, so it never sleeps between states.
+const CONTROLLER_SPIN_US: u64 = 1000;
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
@@ -65,8 +69,11 @@ fn in_process(scenario_name: &str) -> (f64, f64, f64, bool) {
 
 /// Real-time factor and CPU µs per tick of the `sim` process in lockstep with
 /// `sim-pd-hold`, both busy-polling `spin_us` for their next message (0: blocking).
-fn process_rtf(scenario: &str, port: u16, spin_us: u64) -> (f64, f64) {
-    let spin = spin_us.to_string();
+/// RTF and CPU per tick [µs] of the sim process, busy-polling `sim_spin_us` for each
+/// command, with `sim-pd-hold` busy-polling `pd_spin_us` for each state.
+fn process_rtf(scenario: &str, port: u16, sim_spin_us: u64, pd_spin_us: u64) -> (f64, f64) {
+    let spin = sim_spin_us.to_string();
+    let pd_spin = pd_spin_us.to_string();
     let url = format!("udpm://239.255.76.67:{port}?ttl=0");
     let seconds = TICKS as f64 * 1e-3;
     let sim = Command::new(env!("CARGO_BIN_EXE_sim"))
@@ -87,7 +94,7 @@ fn process_rtf(scenario: &str, port: u16, spin_us: u64) -> (f64, f64) {
     std::thread::sleep(Duration::from_millis(200));
     let mut pd = Command::new(env!("CARGO_BIN_EXE_sim-pd-hold"))
         .args(["--lcm-url", &url, "--scenario", scenario, "--idle", "1"])
-        .args(["--spin-us", &spin])
+        .args(["--spin-us", &pd_spin])
         .stderr(Stdio::null())
         .spawn()
         .expect("sim-pd-hold starts");
@@ -207,15 +214,19 @@ fn main() {
     for (i, scenario) in ["flat", "lines"].iter().enumerate() {
         let (m, p99, cpu, fallen) = in_process(scenario);
         // Median of three runs each: a run is one 5 s sample of a shared machine.
-        let process = |spin_us: u64| {
+        let process = |sim_spin_us: u64, pd_spin_us: u64| {
             let mut runs: Vec<(f64, f64)> = (0..3)
-                .map(|k| process_rtf(scenario, 17480 + 8 * i as u16 + k, spin_us))
+                .map(|k| {
+                    let port = 17480 + 8 * i as u16 + k;
+                    process_rtf(scenario, port, sim_spin_us, pd_spin_us)
+                })
                 .collect();
             runs.sort_by(|a, b| a.0.total_cmp(&b.0));
             runs[1]
         };
-        let (rtf, process_cpu) = process(0);
-        let (rtf_spin, process_cpu_spin) = process(PROCESS_SPIN_US);
+        let (rtf, process_cpu) = process(0, 0);
+        let (rtf_spin, process_cpu_spin) = process(PROCESS_SPIN_US, PROCESS_SPIN_US);
+        let (rtf_polled, process_cpu_polled) = process(0, CONTROLLER_SPIN_US);
         let ratio = |ours: f64, k: usize| {
             py.map(|v| format!("{:.2}", v[k] / ours))
                 .unwrap_or("n/a".into())
@@ -224,7 +235,9 @@ fn main() {
             "sim {scenario:6}: in-process tick median {m:.0} us p99 {p99:.0} us (RTF {:.2}; {}x PyBullet's \
              tick rate), CPU median {cpu:.0} us (RTF {:.2}; {}x PyBullet's){}; \
              sim process lockstep over LCM with sim-pd-hold: blocking RTF {rtf:.2} (CPU {process_cpu:.0} us/tick), \
-             busy-poll {PROCESS_SPIN_US} us RTF {rtf_spin:.2} (CPU {process_cpu_spin:.0} us/tick)",
+             both busy-polling {PROCESS_SPIN_US} us RTF {rtf_spin:.2} (CPU {process_cpu_spin:.0} us/tick), \
+             sim blocking and the controller busy-polling {CONTROLLER_SPIN_US} us RTF {rtf_polled:.2} \
+             (CPU {process_cpu_polled:.0} us/tick)",
             1e3 / m,
             ratio(m, 2),
             1e3 / cpu,
