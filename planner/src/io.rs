@@ -39,10 +39,13 @@ pub const STATUS_PERIOD: f64 = 1.0;
 /// The process name in PROCESS_STATUS.
 pub const PROCESS_NAME: &str = "planner";
 
-/// Parameters from a message: a field of 0 means the default; negative or
+/// Parameters from a message: a field of 0 means the one in `defaults`; negative or
 /// non-finite values are errors naming the field.
-pub fn parameters_from_msg(m: &planner_parameters_t) -> Result<PlannerParameters, ParameterError> {
-    let mut p = PlannerParameters::default();
+pub fn parameters_from_msg(
+    m: &planner_parameters_t,
+    defaults: &PlannerParameters,
+) -> Result<PlannerParameters, ParameterError> {
+    let mut p = defaults.clone();
     let fields: [(&'static str, f64, &mut f64); 11] = [
         ("max_step_length", m.max_step_length, &mut p.max_step_length),
         ("max_step_width", m.max_step_width, &mut p.max_step_width),
@@ -263,6 +266,8 @@ pub struct Counters {
 
 /// The planner's step core: the latest map, and one answer per request.
 pub struct PlannerNode {
+    /// What a request's parameters of 0 stand for.
+    defaults: PlannerParameters,
     map: Option<(i64, TerrainGeometry, FootholdPrior)>,
     next_plan_id: i64,
     pub counters: Counters,
@@ -277,7 +282,13 @@ impl Default for PlannerNode {
 
 impl PlannerNode {
     pub fn new() -> Self {
+        Self::with_defaults(PlannerParameters::default())
+    }
+
+    /// A node whose requests default to `defaults` (checked when planning).
+    pub fn with_defaults(defaults: PlannerParameters) -> Self {
         PlannerNode {
+            defaults,
             map: None,
             next_plan_id: 1,
             counters: Counters::default(),
@@ -380,7 +391,7 @@ impl PlannerNode {
                 )
             }
         };
-        let params = match parameters_from_msg(&m.parameters) {
+        let params = match parameters_from_msg(&m.parameters, &self.defaults) {
             Ok(p) => p,
             Err(e) => {
                 return (

@@ -320,11 +320,35 @@ fn parameters_survive_the_message_and_zero_means_default() {
         max_steps: 20,
         ..Default::default()
     };
-    let back = planner::io::parameters_from_msg(&parameters_to_msg(&p)).unwrap();
+    let defaults = PlannerParameters::default();
+    let back = planner::io::parameters_from_msg(&parameters_to_msg(&p), &defaults).unwrap();
     assert_eq!(back, p);
-    let d = planner::io::parameters_from_msg(&Default::default()).unwrap();
-    assert_eq!(d, PlannerParameters::default());
+    let d = planner::io::parameters_from_msg(&Default::default(), &defaults).unwrap();
+    assert_eq!(d, defaults);
     let _ = FootPose::new(0.0, 0.0, 0.0, 0.0);
+}
+
+/// The planner process's defaults (`--swing-time`) stand for a request's zeros; a
+/// request that sets a field still wins.
+#[test]
+fn a_node_s_defaults_fill_the_request_s_zeros() {
+    let slow = PlannerParameters {
+        swing_time: 1.0,
+        fast_swing_time: 1.0,
+        ..Default::default()
+    };
+    let mut node = PlannerNode::with_defaults(slow);
+    let mut req = request("flat", [1.0, 0.0, 0.0]);
+    let plan = answer(&mut node, &req);
+    assert_eq!(plan.status, footstep_plan_t::STATUS_OK, "{}", plan.reason);
+    assert!(!plan.steps.is_empty() && plan.steps.iter().all(|s| s.swing_time == 1.0));
+    req.parameters.swing_time = 0.7;
+    let plan = answer(&mut node, &req);
+    assert_eq!(plan.status, footstep_plan_t::STATUS_OK, "{}", plan.reason);
+    assert!(
+        plan.steps.iter().all(|s| s.swing_time == 0.7),
+        "the request's own swing time"
+    );
 }
 
 #[test]

@@ -6,9 +6,11 @@
 //!
 //! Options: `--runs N` sessions per row (default 4; `random-lines` uses seeds 1..=N),
 //! `--rows a,b` to run only some rows, `--parallel K` sessions at once (default 2).
-//! Rows: the scenario families, and ablations on `lines`: `lines-no-lunging` and
-//! `lines-no-exploration`.
-//! Swing-time ablations need the planner's swing time settable from a session; not yet.
+//! Rows: the scenario families, and ablations on `lines`: `lines-no-lunging`,
+//! `lines-no-exploration`, and `lines-swing-0.4` to `lines-swing-1.0` (every step's swing
+//! time fixed by the planner's `--swing-time`; by default it swings 0.45 to 0.6 s by the
+//! stance's quality), which measure the paper's claim that faster swings are more robust
+//! on a line stance.
 
 use anyhow::{bail, Context, Result};
 use foothold_tests::bin_path;
@@ -23,44 +25,45 @@ struct Row {
     scenario: &'static str,
     /// Controller settings overrides (TOML), for the ablations.
     controller_config: Option<&'static str>,
+    /// Every step's swing time [s], for the swing-time ablation (the planner's default
+    /// when `None`).
+    swing_time: Option<f64>,
 }
 
-const ROWS: [Row; 7] = [
+const fn row(name: &'static str, scenario: &'static str) -> Row {
     Row {
-        name: "lines",
-        scenario: "lines",
+        name,
+        scenario,
         controller_config: None,
-    },
+        swing_time: None,
+    }
+}
+
+const fn swing_row(name: &'static str, swing_time: f64) -> Row {
     Row {
-        name: "lines-map-error",
-        scenario: "lines-map-error",
-        controller_config: None,
-    },
+        swing_time: Some(swing_time),
+        ..row(name, "lines")
+    }
+}
+
+const ROWS: [Row; 11] = [
+    row("lines", "lines"),
+    row("lines-map-error", "lines-map-error"),
+    row("lines-unknown", "lines-unknown"),
+    row("random-lines", "random-lines"),
+    row("point", "point"),
     Row {
-        name: "lines-unknown",
-        scenario: "lines-unknown",
-        controller_config: None,
-    },
-    Row {
-        name: "random-lines",
-        scenario: "random-lines",
-        controller_config: None,
-    },
-    Row {
-        name: "point",
-        scenario: "point",
-        controller_config: None,
-    },
-    Row {
-        name: "lines-no-lunging",
-        scenario: "lines",
         controller_config: Some("[lunging]\nenabled = false\n"),
+        ..row("lines-no-lunging", "lines")
     },
     Row {
-        name: "lines-no-exploration",
-        scenario: "lines",
         controller_config: Some("[walking]\nexplore_footholds = false\n"),
+        ..row("lines-no-exploration", "lines")
     },
+    swing_row("lines-swing-0.4", 0.4),
+    swing_row("lines-swing-0.6", 0.6),
+    swing_row("lines-swing-0.8", 0.8),
+    swing_row("lines-swing-1.0", 1.0),
 ];
 
 /// One session's outcome, from its summary.json.
@@ -72,14 +75,18 @@ struct Outcome {
     line_offset_m: Vec<f64>,
 }
 
-fn session_file(dir: &Path, scenario: &str, config: Option<&str>) -> Result<PathBuf> {
+fn session_file(dir: &Path, scenario: &str, row: &Row) -> Result<PathBuf> {
     let bin = |n: &str| -> Result<String> { Ok(bin_path(n)?.display().to_string()) };
     let mut controller_args = String::new();
-    if let Some(c) = config {
+    if let Some(c) = row.controller_config {
         let p = dir.join("controller.toml");
         std::fs::write(&p, c)?;
         controller_args = format!(r#"args = ["--config", "{}"]"#, p.display());
     }
+    let planner_args = row
+        .swing_time
+        .map(|t| format!(r#"args = ["--swing-time", "{t}"]"#))
+        .unwrap_or_default();
     let text = format!(
         r#"
 [[process]]
@@ -96,6 +103,7 @@ command = "{controller}"
 [[process]]
 name = "planner"
 command = "{planner}"
+{planner_args}
 "#,
         sim = bin("sim")?,
         estimator = bin("estimator")?,
@@ -122,7 +130,7 @@ fn run_one(row: &Row, run: usize, port: u16) -> Result<Outcome> {
     } else {
         row.scenario.to_string()
     };
-    let session = session_file(&dir, &scenario, row.controller_config)?;
+    let session = session_file(&dir, &scenario, row)?;
     let run_dir = dir.join("run");
     let out = Command::new(bin_path("foothold")?)
         .args(["--lcm-url", &format!("udpm://239.255.76.67:{port}?ttl=0")])

@@ -20,6 +20,10 @@ struct Args {
     /// Stop after this many seconds (tests); run until killed when absent.
     #[arg(long)]
     exit_after: Option<f64>,
+    /// Swing time of every step [s], on any stance (the default swings faster off a
+    /// poor stance): the swing-time ablation. A request that sets its own still wins.
+    #[arg(long)]
+    swing_time: Option<f64>,
 }
 
 enum Inbound {
@@ -35,6 +39,14 @@ fn wall_us() -> i64 {
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
+    let mut defaults = planner::PlannerParameters::default();
+    if let Some(t) = args.swing_time {
+        defaults.swing_time = t;
+        defaults.fast_swing_time = t;
+        defaults
+            .validate()
+            .with_context(|| format!("--swing-time {t}"))?;
+    }
     let mut lcm = lcm::Lcm::new(args.lcm_url.as_deref()).context("opening LCM")?;
     let (tx, rx) = mpsc::channel::<Inbound>();
     let tx_map = tx.clone();
@@ -50,7 +62,7 @@ fn main() -> anyhow::Result<()> {
         .context("subscribing to TERRAIN_MAP")?;
     eprintln!("planner: listening on {}", lcm.url());
 
-    let mut node = PlannerNode::new();
+    let mut node = PlannerNode::with_defaults(defaults);
     let started = Instant::now();
     let mut last_status = Instant::now() - Duration::from_secs(10);
     let mut ticks: i64 = 0;
