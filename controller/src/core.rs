@@ -316,6 +316,8 @@ impl ControllerCore {
             self.counters.safe_mode_entries += 1;
             self.mode = Mode::SafeDamping;
         }
+        // Torques from before the inputs stopped are no longer worth holding.
+        self.last_good = None;
         self.last_error = reason.to_string();
     }
 
@@ -381,8 +383,8 @@ impl ControllerCore {
         self.last_time = state.time;
         if self.mode == Mode::SafeDamping {
             // Recover only by re-initialising from the measured state: stand where we are.
+            // The mode stays until a tick succeeds, so a run of failures is one entry.
             self.walking = None;
-            self.mode = Mode::Active;
             self.whole_body.reset_integrators(state);
         }
         match self.active_tick(state) {
