@@ -88,8 +88,10 @@ pub fn parameters_from_msg(
         }
         n => p.max_steps = n as usize,
     }
-    // A swing time below the default fast swing pulls the fast swing down with it.
-    p.fast_swing_time = p.fast_swing_time.min(p.swing_time);
+    // A request's swing time below the fast swing pulls the fast swing down with it.
+    if m.swing_time > 0.0 {
+        p.fast_swing_time = p.fast_swing_time.min(p.swing_time);
+    }
     // A narrower maximum width moves the nominal width inside the range.
     p.nominal_step_width = p
         .nominal_step_width

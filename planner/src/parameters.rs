@@ -39,8 +39,9 @@ pub struct PlannerParameters {
     /// Nominal swing and transfer (DESIGN §4: 0.6 s and 0.25 s) [s].
     pub swing_time: f64,
     pub transfer_time: f64,
-    /// Swing time when the stance foothold is a point (the paper: shorter
-    /// swings help on poor stance); interpolated by stance quality [s].
+    /// Swing time off a point or line stance (the paper: shorter swings help on a
+    /// poor stance); interpolated by stance quality towards `swing_time` [s]. It may be
+    /// set longer, for the swing-time ablation.
     pub fast_swing_time: f64,
     /// Swing apex above the higher of the two footholds [m].
     pub swing_height: f64,
@@ -184,15 +185,6 @@ impl PlannerParameters {
         }
         if self.max_step_yaw > std::f64::consts::PI {
             return bad("max_step_yaw", format!("{} exceeds pi", self.max_step_yaw));
-        }
-        if self.fast_swing_time > self.swing_time {
-            return bad(
-                "fast_swing_time",
-                format!(
-                    "{} exceeds swing_time {}",
-                    self.fast_swing_time, self.swing_time
-                ),
-            );
         }
         if self.heuristic_weight < 1.0 {
             return bad(

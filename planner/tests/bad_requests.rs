@@ -349,6 +349,31 @@ fn a_node_s_defaults_fill_the_request_s_zeros() {
         plan.steps.iter().all(|s| s.swing_time == 0.7),
         "the request's own swing time"
     );
+    // Only the swings off a poor stance: on `lines`, those off an edge take 1 s.
+    let mut node = PlannerNode::with_defaults(PlannerParameters {
+        fast_swing_time: 1.0,
+        ..Default::default()
+    });
+    let plan = answer(&mut node, &request("lines", [2.9, 0.0, 0.0]));
+    assert!(
+        plan.status <= footstep_plan_t::STATUS_PARTIAL,
+        "{}",
+        plan.reason
+    );
+    let slow = plan
+        .steps
+        .iter()
+        .filter(|s| s.swing_time > 0.6 + 1e-9)
+        .count();
+    assert!(
+        slow > 0 && slow < plan.steps.len(),
+        "{slow} of {} steps slow",
+        plan.steps.len()
+    );
+    assert!(plan
+        .steps
+        .iter()
+        .all(|s| (0.6..=1.0).contains(&s.swing_time)));
 }
 
 #[test]

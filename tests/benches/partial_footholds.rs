@@ -7,10 +7,10 @@
 //! Options: `--runs N` sessions per row (default 4; `random-lines` uses seeds 1..=N),
 //! `--rows a,b` to run only some rows, `--parallel K` sessions at once (default 2).
 //! Rows: the scenario families, and ablations on `lines`: `lines-no-lunging`,
-//! `lines-no-exploration`, and `lines-swing-0.4` to `lines-swing-1.0` (every step's swing
-//! time fixed by the planner's `--swing-time`; by default it swings 0.45 to 0.6 s by the
-//! stance's quality), which measure the paper's claim that faster swings are more robust
-//! on a line stance.
+//! `lines-no-exploration`, and `lines-swing-0.4` to `lines-swing-1.0`: the swing time off
+//! a line stance (the planner's `--poor-stance-swing-time`; its default is 0.45 s, and
+//! full stances swing 0.6 s), which measure the paper's claim that faster swings are more
+//! robust on a line stance.
 
 use anyhow::{bail, Context, Result};
 use foothold_tests::bin_path;
@@ -25,8 +25,8 @@ struct Row {
     scenario: &'static str,
     /// Controller settings overrides (TOML), for the ablations.
     controller_config: Option<&'static str>,
-    /// Every step's swing time [s], for the swing-time ablation (the planner's default
-    /// when `None`).
+    /// The swing time off a line stance [s], for the swing-time ablation (the planner's
+    /// default when `None`).
     swing_time: Option<f64>,
 }
 
@@ -85,7 +85,7 @@ fn session_file(dir: &Path, scenario: &str, row: &Row) -> Result<PathBuf> {
     }
     let planner_args = row
         .swing_time
-        .map(|t| format!(r#"args = ["--swing-time", "{t}"]"#))
+        .map(|t| format!(r#"args = ["--poor-stance-swing-time", "{t}"]"#))
         .unwrap_or_default();
     let text = format!(
         r#"

@@ -21,9 +21,13 @@ struct Args {
     #[arg(long)]
     exit_after: Option<f64>,
     /// Swing time of every step [s], on any stance (the default swings faster off a
-    /// poor stance): the swing-time ablation. A request that sets its own still wins.
+    /// poor stance). A request that sets its own still wins.
     #[arg(long)]
     swing_time: Option<f64>,
+    /// Swing time off a line or point stance [s] (default 0.45, towards the nominal 0.6
+    /// as the stance gets better): the swing-time ablation of the paper's claim.
+    #[arg(long)]
+    poor_stance_swing_time: Option<f64>,
 }
 
 enum Inbound {
@@ -43,10 +47,13 @@ fn main() -> anyhow::Result<()> {
     if let Some(t) = args.swing_time {
         defaults.swing_time = t;
         defaults.fast_swing_time = t;
-        defaults
-            .validate()
-            .with_context(|| format!("--swing-time {t}"))?;
     }
+    if let Some(t) = args.poor_stance_swing_time {
+        defaults.fast_swing_time = t;
+    }
+    defaults
+        .validate()
+        .context("the planner's --swing-time or --poor-stance-swing-time")?;
     let mut lcm = lcm::Lcm::new(args.lcm_url.as_deref()).context("opening LCM")?;
     let (tx, rx) = mpsc::channel::<Inbound>();
     let tx_map = tx.clone();
