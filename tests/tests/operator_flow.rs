@@ -130,9 +130,9 @@ fn plan_commit_walk_and_refusals() -> Result<()> {
 }
 
 /// STOP_WALKING from the operator tool mid-plan: the walk ends at the next touchdown
-/// with one square-up step (two when the stop comes late in a weight shift, when the
-/// planned step must first catch the ICP), and the robot stands, feet side by side
-/// (judged from SIM_TRUTH), without falling.
+/// with one square-up step (two when the stop comes in a weight shift, whose step is
+/// taken first), and the robot stands, feet side by side (judged from SIM_TRUTH),
+/// without falling.
 #[test]
 fn stop_ends_walking_at_double_support() -> Result<()> {
     let mut s = Session::start_with("flat", 40.0, &[], true)?;

@@ -19,6 +19,9 @@ use serde::{Deserialize, Serialize};
 /// reference was [m].
 const MAX_CONTINUITY_SHIFT: f64 = 0.1;
 
+/// Feet turned less than this from each other count as side by side for a stop [rad].
+const SQUARE_UP_YAW_TOLERANCE: f64 = 0.2;
+
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WalkingSettings {
@@ -48,21 +51,19 @@ pub struct WalkingSettings {
     pub stop_cmp_lead: f64,
     /// Upper bound of that way back [s].
     pub max_stop_transfer_time: f64,
-    /// A stop on full footholds with the feet further than `square_up_tolerance` [m] (or
-    /// 0.2 rad) from side by side, `square_up_width` [m] apart, ends with one more step:
-    /// the foot due to swing comes beside the other, and the robot stands there. Stopped
-    /// in a 0.4 m stride instead, the CoM ran on over the front foot, the trailing knee
-    /// locked straight and its unloaded foot slid and rolled.
+    /// A stop on full footholds ends at the next touchdown with one more step, unless
+    /// the feet are already side by side (within `square_up_tolerance` [m] and
+    /// `SQUARE_UP_YAW_TOLERANCE`, `square_up_width` [m] apart): the trailing foot comes
+    /// beside the other, and the robot stands there. A stop during a weight shift lets
+    /// its step be taken first: the ICP is already on its way to that foot. Standing in
+    /// a 0.4 m stride instead, the CoM ran on over the front foot, the trailing knee
+    /// locked straight and its unloaded foot slid and rolled; squaring up late in a
+    /// weight shift let the ICP run past the stance foot.
     pub square_up_width: f64,
     pub square_up_tolerance: f64,
     /// Off: a stop stands in the first double support that holds the ICP, as on lines,
     /// without the square-up (for a robot whose ankles can stop a full stride).
     pub square_up_on_stop: bool,
-    /// A stop in a transfer squares up at once only while the ICP is no further than
-    /// this beyond the stance ankle [m]; later the planned step is taken first and the
-    /// square-up follows it. The weight is still shifting, so the ICP runs on: stops
-    /// with it 1.3 cm ahead fell, with it behind the ankle they stood.
-    pub square_up_icp_lead: f64,
     /// Where the feet cannot square up (a line or point foothold), a stop is honoured at
     /// the first double support whose ankle-feasible support holds the ICP at least this
     /// far inside [m]; until then the plan goes on.
@@ -106,7 +107,6 @@ impl Default for WalkingSettings {
             square_up_width: 0.25,
             square_up_tolerance: 0.08,
             square_up_on_stop: true,
-            square_up_icp_lead: 0.0,
             stop_capture_margin: 0.02,
             explore_footholds: true,
             explore_load_fraction: 0.5,
@@ -305,7 +305,7 @@ impl Walking {
             .xy()
             .norm();
         let turned = now.rotation.angle_to(&target.rotation);
-        if apart <= self.settings.square_up_tolerance && turned <= 0.2 {
+        if apart <= self.settings.square_up_tolerance && turned <= SQUARE_UP_YAW_TOLERANCE {
             return None;
         }
         Some(Footstep {
@@ -318,40 +318,24 @@ impl Walking {
         })
     }
 
-    /// Honour a stop by walking one square-up step instead of the rest of the plan. In a
-    /// transfer the weight shift goes on as timed (restarting it let the ICP run past the
-    /// stance foot before the lift-off); after a touchdown a new transfer begins. The new
-    /// ICP reference starts where the old one is: the plan is linear in its first CMP
-    /// point, which is moved (by at most `MAX_CONTINUITY_SHIFT`) to make it so.
+    /// Honour a stop, at a touchdown, by walking one square-up step instead of the rest
+    /// of the plan. Its ICP reference starts where the old one is: the plan is linear in
+    /// its first CMP point, which is moved (by at most `MAX_CONTINUITY_SHIFT`) to make it
+    /// so.
     fn begin_square_up(&mut self, step: Footstep, time: f64) {
-        let in_transfer = matches!(self.phase, Phase::Transfer { .. });
-        let tau = self.plan_time(time);
-        let icp_now = self.icp_plan.evaluate(tau).icp;
-        let start_cmp = if in_transfer {
-            self.icp_plan.evaluate(0.0).cmp
-        } else {
-            self.cmp_now(time)
-        };
+        let icp_now = self.icp_plan.evaluate(self.plan_time(time)).icp;
+        let start_cmp = self.cmp_now(time);
         self.steps.clear();
         self.steps.push(step);
         self.squaring_up = true;
-        self.phase = Phase::Transfer { step: 0 };
-        let tau = if in_transfer {
-            tau
-        } else {
-            self.phase_start = time;
-            self.plan_start = time;
-            0.0
-        };
-        let base = self.plan_from(0, start_cmp);
-        let gap = icp_now - base.evaluate(tau).icp;
+        self.begin_transfer(0, time);
+        let base_icp = self.icp_plan.evaluate(0.0).icp;
         let probe = self.plan_from(0, start_cmp + Vector2::new(1.0, 0.0));
-        let gain = probe.evaluate(tau).icp.x - base.evaluate(tau).icp.x;
-        self.icp_plan = if gain > 1e-6 && gap.norm() / gain <= MAX_CONTINUITY_SHIFT {
-            self.plan_from(0, start_cmp + gap / gain)
-        } else {
-            base
-        };
+        let gain = probe.evaluate(0.0).icp.x - base_icp.x;
+        let gap = icp_now - base_icp;
+        if gain > 1e-6 && gap.norm() / gain <= MAX_CONTINUITY_SHIFT {
+            self.icp_plan = self.plan_from(0, start_cmp + gap / gain);
+        }
     }
 
     /// How to honour the stop now, in double support with `next` the foot due to swing
@@ -366,22 +350,11 @@ impl Walking {
         icp: Option<Vector2<f64>>,
     ) -> StopAction {
         match self.square_up_step(next, like) {
-            Some(step) if !in_transfer || self.stance_holds_icp(next.other(), time, icp) => {
-                StopAction::SquareUp(step)
-            }
-            Some(_) => StopAction::KeepWalking,
+            Some(_) if in_transfer => StopAction::KeepWalking,
+            Some(step) => StopAction::SquareUp(step),
             None if self.can_stop(time, icp) => StopAction::StandHere,
             None => StopAction::KeepWalking,
         }
-    }
-
-    /// Whether the ICP (measured, else the reference) is still no further than
-    /// `square_up_icp_lead` beyond the `stance` ankle, front or back.
-    fn stance_holds_icp(&self, stance: Side, time: f64, icp: Option<Vector2<f64>>) -> bool {
-        let icp = icp.unwrap_or_else(|| self.icp_plan.evaluate(self.plan_time(time)).icp);
-        let pose = &self.planted[stance.index()];
-        let local = pose.inverse_transform_point(&Point3::new(icp.x, icp.y, pose.translation.z));
-        local.x.abs() <= self.settings.square_up_icp_lead
     }
 
     /// Whether the robot can come to rest on the feet it has: the ICP (measured, else the
@@ -989,22 +962,24 @@ mod tests {
         (swings_after_stop, w)
     }
 
-    /// Late in a transfer the ICP reference is already past the stance ankle: the
+    /// In a weight shift, early or late, the ICP is on its way to the stance foot: the
     /// planned step is taken, then the square-up.
     #[test]
-    fn a_stop_late_in_a_transfer_takes_the_planned_step_then_squares_up() {
-        let mut transfer_start = None;
-        let (swings, w) =
-            walk_and_stop(FootholdKind::Full, WalkingSettings::default(), |out, t| {
-                if out.phase != (Phase::Transfer { step: 2 }) {
-                    return false;
-                }
-                let t0 = *transfer_start.get_or_insert(t);
-                t - t0 > 0.2
-            });
-        assert_eq!(swings, 2);
-        // step 2 put the left foot at 0.9; the right came beside it
-        assert_feet_at(&w, 0.9, 0.9);
+    fn a_stop_in_a_transfer_takes_its_step_then_squares_up() {
+        for into_transfer in [0.02, 0.2] {
+            let mut transfer_start = None;
+            let (swings, w) =
+                walk_and_stop(FootholdKind::Full, WalkingSettings::default(), |out, t| {
+                    if out.phase != (Phase::Transfer { step: 2 }) {
+                        return false;
+                    }
+                    let t0 = *transfer_start.get_or_insert(t);
+                    t - t0 > into_transfer
+                });
+            assert_eq!(swings, 2, "stopped {into_transfer} s into the transfer");
+            // step 2 put the left foot at 0.9; the right came beside it
+            assert_feet_at(&w, 0.9, 0.9);
+        }
     }
 
     /// On line footholds, or with the square-up switched off, the stop stands in the
