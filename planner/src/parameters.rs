@@ -41,7 +41,8 @@ pub struct PlannerParameters {
     pub transfer_time: f64,
     /// Swing time off a point or line stance (the paper: shorter swings help on a
     /// poor stance); interpolated by stance quality towards `swing_time` [s]. It may be
-    /// set longer, for the swing-time ablation.
+    /// set longer, for the swing-time ablation. On `lines`, 0.4 s walked 8 of 9 runs
+    /// end to end, 0.45 s 5 of 9, 0.6 s 0 of 3 (the partial-footholds benchmark).
     pub fast_swing_time: f64,
     /// Swing apex above the higher of the two footholds [m].
     pub swing_height: f64,
@@ -90,7 +91,7 @@ impl Default for PlannerParameters {
             max_step_height: 0.25,
             swing_time: 0.6,
             transfer_time: 0.25,
-            fast_swing_time: 0.45,
+            fast_swing_time: 0.4,
             swing_height: 0.10,
             min_foothold_area: 0.004,
             min_line_length: 0.08,

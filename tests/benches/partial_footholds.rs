@@ -8,7 +8,7 @@
 //! `--rows a,b` to run only some rows, `--parallel K` sessions at once (default 2).
 //! Rows: the scenario families, and ablations on `lines`: `lines-no-lunging`,
 //! `lines-no-exploration`, and `lines-swing-0.4` to `lines-swing-1.0`: the swing time off
-//! a line stance (the planner's `--poor-stance-swing-time`; its default is 0.45 s, and
+//! a line stance (the planner's `--poor-stance-swing-time`; its default is 0.4 s, and
 //! full stances swing 0.6 s), which measure the paper's claim that faster swings are more
 //! robust on a line stance.
 

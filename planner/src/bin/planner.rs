@@ -24,7 +24,7 @@ struct Args {
     /// poor stance). A request that sets its own still wins.
     #[arg(long)]
     swing_time: Option<f64>,
-    /// Swing time off a line or point stance [s] (default 0.45, towards the nominal 0.6
+    /// Swing time off a line or point stance [s] (default 0.4, towards the nominal 0.6
     /// as the stance gets better): the swing-time ablation of the paper's claim.
     #[arg(long)]
     poor_stance_swing_time: Option<f64>,
