@@ -41,7 +41,7 @@ pub struct PlannerParameters {
     pub transfer_time: f64,
     /// Swing time off a point or line stance (the paper: shorter swings help on a
     /// poor stance); interpolated by stance quality towards `swing_time` [s]. It may be
-    /// set longer, for the swing-time ablation. On `lines`, 0.4 s walked 8 of 9 runs
+    /// set longer, for the swing-time ablation. On `lines`, 0.4 s walked 13 of 15 runs
     /// end to end, 0.45 s 5 of 9, 0.6 s 0 of 3 (the partial-footholds benchmark).
     pub fast_swing_time: f64,
     /// Swing apex above the higher of the two footholds [m].
