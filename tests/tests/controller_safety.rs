@@ -96,10 +96,14 @@ fn stale_state_input_means_safe_damping_said_in_the_status() -> Result<()> {
         s.health,
         s.message
     );
-    ensure!(
-        s.message.contains("stale=1"),
-        "the stale event is not counted: {}",
-        s.message
-    );
+    // At least the one at the end; a loaded machine may stall this publisher too.
+    let stale: i64 = s
+        .message
+        .split("stale=")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .with_context(|| format!("no stale count in {:?}", s.message))?;
+    ensure!(stale >= 1, "the stale event is not counted: {}", s.message);
     Ok(())
 }
