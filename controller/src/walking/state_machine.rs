@@ -553,14 +553,7 @@ impl Walking {
             if !in_contact[side] {
                 continue;
             }
-            let hold = &self.footholds[side];
-            let region = match ankle_box {
-                Some([hx, hy]) if !hold.clipped_to_box(hx, hy).is_empty() => {
-                    hold.clipped_to_box(hx, hy)
-                }
-                _ => *hold,
-            };
-            for p in region.vertices() {
+            for p in ankle_region(&self.footholds[side], ankle_box).vertices() {
                 if n < pts.len() {
                     pts[n] = (self.planted[side] * Point3::new(p.x, p.y, 0.0))
                         .coords
@@ -749,16 +742,17 @@ fn cmp_point(
     foothold: &ConvexPolygon,
     ankle_box: Option<[f64; 2]>,
 ) -> Vector2<f64> {
-    let region = match ankle_box {
-        Some([hx, hy]) => foothold.clipped_to_box(hx, hy),
-        None => *foothold,
-    };
-    let c = if region.is_empty() {
-        foothold.centroid()
-    } else {
-        region.centroid()
-    };
+    let c = ankle_region(foothold, ankle_box).centroid();
     (pose * Point3::new(c.x, c.y, 0.0)).coords.xy()
+}
+
+/// The part of `foothold` inside `ankle_box` (the whole foothold when there is no box,
+/// or nothing of it is inside).
+fn ankle_region(foothold: &ConvexPolygon, ankle_box: Option<[f64; 2]>) -> ConvexPolygon {
+    match ankle_box.map(|[hx, hy]| foothold.clipped_to_box(hx, hy)) {
+        Some(region) if !region.is_empty() => region,
+        _ => *foothold,
+    }
 }
 
 fn midpoint(
