@@ -198,6 +198,22 @@ impl ConvexPolygon {
         p
     }
 
+    /// The chord of the line through `point` along `direction` that lies inside this
+    /// polygon: a segment, or empty when the line misses it.
+    pub fn chord(&self, point: &Vector2<f64>, direction: &Vector2<f64>) -> Self {
+        let Some(d) = direction.try_normalize(1e-12) else {
+            return Self::default();
+        };
+        // a segment longer than any foot, cut at each edge
+        let far = d * 10.0;
+        let mut cut = Self::hull(&[point - far, point + far]);
+        let v = self.vertices();
+        for i in 0..v.len() {
+            cut = cut.clip_left_of(&v[i], &(v[(i + 1) % v.len()] - v[i]));
+        }
+        cut
+    }
+
     /// The polygon moved inwards by `margin` [m]; shrinks towards the centroid and never
     /// inverts (a polygon thinner than 2·margin collapses to its centroid).
     pub fn shrunk(&self, margin: f64) -> Self {
@@ -257,6 +273,17 @@ mod tests {
             v(0.0, 1.0),
             v(0.5, 0.5),
         ])
+    }
+
+    #[test]
+    fn a_chord_is_the_line_inside_the_polygon() {
+        let c = square().chord(&v(0.5, 0.25), &v(2.0, 0.0));
+        assert_eq!(c.len(), 2);
+        let mut xs: Vec<f64> = c.vertices().iter().map(|p| p.x).collect();
+        xs.sort_by(f64::total_cmp);
+        assert!((xs[0] - 0.0).abs() < 1e-12 && (xs[1] - 1.0).abs() < 1e-12);
+        assert!(c.vertices().iter().all(|p| (p.y - 0.25).abs() < 1e-12));
+        assert!(square().chord(&v(0.5, 2.0), &v(1.0, 0.0)).is_empty());
     }
 
     #[test]

@@ -22,6 +22,9 @@ pub struct CropSettings {
     pub max_crops: u32,
     /// The foothold never shrinks below this area [m²] unless it is a line already.
     pub min_area: f64,
+    /// A line foothold moves onto a verified line of rotation within this angle of it
+    /// [rad] (~20°).
+    pub max_line_shift_angle: f64,
 }
 
 impl Default for CropSettings {
@@ -32,6 +35,7 @@ impl Default for CropSettings {
             max_occupied_cells: 2,
             max_crops: 6,
             min_area: 0.0,
+            max_line_shift_angle: 20f64.to_radians(),
         }
     }
 }

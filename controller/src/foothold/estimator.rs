@@ -2,12 +2,13 @@
 //! checks and crops, the CoP hull and the line fit, reset at every touchdown.
 //! Everything it knows comes from the controller's own sensing and the plan.
 
-use super::contact_points::{contact_points, CONTACT_POINTS_PER_FOOT, STRIP_HALF_WIDTH};
+use super::contact_points::{contact_points, CONTACT_POINTS_PER_FOOT};
 use super::cop_grid::{CopGrid, CopGridSettings};
 use super::crop::{crop_at_line, CropDecision, CropSettings};
 use super::explore::{Exploration, ExplorationSettings};
 use super::line_fit::{fit_line, LineFit};
 use super::line_of_rotation::LineOfRotation;
+use super::line_shift::shift_line_to_rotation;
 use super::rotation_geometric::{GeometricDetectorSettings, GeometricRotationDetector};
 use super::rotation_velocity::{VelocityDetectorSettings, VelocityRotationDetector};
 use crate::polygon::ConvexPolygon;
@@ -270,15 +271,30 @@ impl FootholdEstimator {
         };
         let line: Option<LineOfRotation> = by_velocity.or(by_geometry);
         if let Some(line) = line {
-            let d = crop_at_line(
-                &self.settings.crop,
-                &mut self.foothold,
-                &mut self.crops,
-                &line,
-                cop_desired,
-                &m.cop_sole,
-                &self.grid,
-            );
+            // A line the foot rolls beside moves there; anything else is cut.
+            let d = match self.kind {
+                FootholdKind::Line => shift_line_to_rotation(
+                    &self.settings.crop,
+                    &mut self.foothold,
+                    &mut self.crops,
+                    &self.full_sole,
+                    &line,
+                    cop_desired,
+                    &self.grid,
+                ),
+                _ => None,
+            }
+            .unwrap_or_else(|| {
+                crop_at_line(
+                    &self.settings.crop,
+                    &mut self.foothold,
+                    &mut self.crops,
+                    &line,
+                    cop_desired,
+                    &m.cop_sole,
+                    &self.grid,
+                )
+            });
             update.last_decision = Some(d);
             if d == CropDecision::Cropped {
                 update.cropped = true;
@@ -300,8 +316,7 @@ impl FootholdEstimator {
         update
     }
 
-    /// On an expected line, replace the foothold by a 1 cm strip along the fitted line,
-    /// cut to the sole.
+    /// On an expected line, replace the foothold by the fitted line's chord of the sole.
     fn finish_line_fit(&mut self) {
         if self.kind != FootholdKind::Line {
             return;
@@ -312,23 +327,9 @@ impl FootholdEstimator {
             return;
         };
         self.line = Some(fit);
-        let d = fit.direction;
-        let normal = Vector2::new(-d.y, d.x) * STRIP_HALF_WIDTH;
-        let far = d * 1.0;
-        let strip = ConvexPolygon::hull(&[
-            fit.point - far + normal,
-            fit.point - far - normal,
-            fit.point + far - normal,
-            fit.point + far + normal,
-        ]);
-        // intersect the long strip with the sole by clipping at each sole edge
-        let mut cut = strip;
-        let v = self.full_sole.vertices();
-        for i in 0..v.len() {
-            cut = cut.clip_left_of(&v[i], &(v[(i + 1) % v.len()] - v[i]));
-        }
-        if !cut.is_empty() {
-            self.foothold = cut;
+        let chord = self.full_sole.chord(&fit.point, &fit.direction);
+        if !chord.is_empty() {
+            self.foothold = chord;
         }
     }
 }
@@ -346,16 +347,15 @@ mod tests {
         ])
     }
 
-    /// A foot on a ridge along x at y = 0.01: a toy plant where the measured CoP follows the
-    /// desired one but cannot pass the ridge, and the foot rolls when asked to.
-    #[test]
-    fn exploration_on_a_line_crops_and_fits_the_ridge() {
-        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
-        est.touchdown(0.0, Some((&sole(), FootholdKind::Line)), true);
-        let ridge_y = 0.01;
+    /// A toy plant for a foot on a ridge along x at `ridge_y`: the measured CoP follows
+    /// the desired one along the ridge but cannot leave it, and the foot rolls when asked
+    /// to. Runs exploration to its end; returns the end time and when the foothold first
+    /// changed.
+    fn explore_on_ridge(est: &mut FootholdEstimator, ridge_y: f64) -> (f64, Option<f64>) {
         let dt = 1e-3;
         let mut cop_desired: Vector2<f64> = Vector2::new(0.0, 0.0);
         let mut t = 0.0;
+        let mut first_change = None;
         while t < 12.0 && est.phase(t) != ExplorationPhase::Done {
             t += dt;
             // the CoP can only be on the ridge (plus a little noise)
@@ -375,10 +375,17 @@ mod tests {
                 ground_normal_world: Vector3::z(),
             };
             let u = est.update(t, dt, &m, &cop_desired);
+            if u.cropped && first_change.is_none() {
+                first_change = Some(t);
+            }
             if let Some(c) = u.cop_desired {
                 cop_desired = c;
             }
         }
+        (t, first_change)
+    }
+
+    fn assert_fitted_to_ridge(est: &FootholdEstimator, t: f64, ridge_y: f64) {
         assert_eq!(
             est.phase(t),
             ExplorationPhase::Done,
@@ -392,15 +399,35 @@ mod tests {
             "line offset {}",
             line.point.y - ridge_y
         );
-        // the foothold is now a 1 cm strip on the ridge
+        // the foothold is now the ridge's chord of the sole
         let f = est.foothold();
-        assert!(f
-            .vertices()
-            .iter()
-            .all(|v| (v.y - ridge_y).abs() < STRIP_HALF_WIDTH + 1e-3));
+        assert_eq!(f.len(), 2);
+        assert!(f.vertices().iter().all(|v| (v.y - ridge_y).abs() < 1e-3));
         assert_eq!(est.contact_points().len(), 4);
         let hull = est.cop_hull();
         assert!(hull.vertices().iter().all(|v| (v.y - ridge_y).abs() < 1e-3));
+    }
+
+    /// A line is expected but nothing of where: exploration crops the sole to the ridge.
+    #[test]
+    fn exploration_on_a_line_crops_and_fits_the_ridge() {
+        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
+        est.touchdown(0.0, Some((&sole(), FootholdKind::Line)), true);
+        let (t, _) = explore_on_ridge(&mut est, 0.01);
+        assert_fitted_to_ridge(&est, t, 0.01);
+    }
+
+    /// The map puts the line 2 cm off the ridge: the first verified roll moves the line
+    /// onto the ridge, long before the fit at the end.
+    #[test]
+    fn a_line_expected_two_centimetres_off_moves_onto_the_ridge() {
+        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
+        let expected = sole().chord(&Vector2::new(0.0, 0.03), &Vector2::new(1.0, 0.0));
+        est.touchdown(0.0, Some((&expected, FootholdKind::Line)), true);
+        let (t, moved) = explore_on_ridge(&mut est, 0.01);
+        let moved = moved.expect("the line never moved");
+        assert!(moved < 0.2, "the line moved only at {moved:.3} s");
+        assert_fitted_to_ridge(&est, t, 0.01);
     }
 
     #[test]

@@ -7,6 +7,7 @@ pub mod estimator;
 pub mod explore;
 pub mod line_fit;
 pub mod line_of_rotation;
+pub mod line_shift;
 pub mod rotation_geometric;
 pub mod rotation_velocity;
 

@@ -1,0 +1,177 @@
+//! Moving an expected line foothold onto the line the foot rotates about (paper §III, the
+//! map-error case): when the foot rolls about a line nearly parallel to the expected one
+//! but off it, the real edge is there. A crop would leave nothing of a line, so the line
+//! moves instead; the line fit at the end of exploration refines it.
+
+use super::cop_grid::CopGrid;
+use super::crop::{CropDecision, CropSettings};
+use super::line_of_rotation::LineOfRotation;
+use crate::polygon::ConvexPolygon;
+use nalgebra::Vector2;
+
+/// Move the line `foothold` onto the chord of `rotation` across `sole` when the two are
+/// within `max_line_shift_angle` of parallel; `None` when they are not (a rotation across
+/// the line is a crop's business). The evidence is a crop's, less the error direction:
+/// along a line the CoP error is mostly tracking, and says nothing about the edge.
+pub fn shift_line_to_rotation(
+    settings: &CropSettings,
+    foothold: &mut ConvexPolygon,
+    crops_done: &mut u32,
+    sole: &ConvexPolygon,
+    rotation: &LineOfRotation,
+    cop_desired: &Vector2<f64>,
+    grid: &CopGrid,
+) -> Option<CropDecision> {
+    let v = foothold.vertices();
+    if v.len() != 2 {
+        return None;
+    }
+    let along = (v[1] - v[0]).try_normalize(1e-9)?;
+    if along.dot(&rotation.direction).abs() < settings.max_line_shift_angle.cos() {
+        return None;
+    }
+    if *crops_done >= settings.max_crops {
+        return Some(CropDecision::BudgetSpent);
+    }
+    // Orient the line so the side left behind (where the desired CoP is) is its right.
+    let line = if rotation.side(cop_desired) > 0.0 {
+        rotation.reversed()
+    } else {
+        *rotation
+    };
+    if -line.side(cop_desired) < settings.min_desired_cop_distance {
+        return Some(CropDecision::DesiredCopNotPast);
+    }
+    if grid.occupied_right_of(&line.point, &line.direction) >= settings.max_occupied_cells {
+        return Some(CropDecision::CopWasThere);
+    }
+    let moved = sole.chord(&line.point, &line.direction);
+    if moved.len() != 2 {
+        return Some(CropDecision::WouldBeEmpty);
+    }
+    *foothold = moved;
+    *crops_done += 1;
+    Some(CropDecision::Cropped)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::cop_grid::CopGridSettings;
+    use super::*;
+
+    fn sole() -> ConvexPolygon {
+        ConvexPolygon::hull(&[
+            Vector2::new(-0.0905, 0.0669),
+            Vector2::new(-0.0905, -0.0669),
+            Vector2::new(0.1725, 0.0669),
+            Vector2::new(0.1725, -0.0669),
+        ])
+    }
+
+    fn line_at(y: f64) -> ConvexPolygon {
+        sole().chord(&Vector2::new(0.0, y), &Vector2::new(1.0, 0.0))
+    }
+
+    #[test]
+    fn a_roll_beside_the_expected_line_moves_it_there() {
+        let mut f = line_at(0.0);
+        let rotation = LineOfRotation {
+            point: Vector2::new(0.03, -0.02),
+            direction: Vector2::new(-1.0, -0.02).normalize(),
+        };
+        let settings = CropSettings::default();
+        let mut grid = CopGrid::new(CopGridSettings::default());
+        let mut crops = 0;
+        // the CoP asked for on the expected line, 2 cm off, a long way behind along it
+        let desired = Vector2::new(-0.05, 0.0);
+        assert_eq!(
+            shift_line_to_rotation(
+                &settings,
+                &mut f,
+                &mut crops,
+                &sole(),
+                &rotation,
+                &desired,
+                &grid
+            ),
+            Some(CropDecision::Cropped)
+        );
+        assert_eq!(crops, 1);
+        assert_eq!(f.len(), 2);
+        for p in f.vertices() {
+            assert!(
+                rotation.side(p).abs() < 1e-9,
+                "{p} is off the rotation line"
+            );
+        }
+        // it spans the sole
+        let length = (f.vertices()[1] - f.vertices()[0]).norm();
+        assert!((length - 0.263).abs() < 0.002, "length {length}");
+
+        // never where the CoP has been: with CoPs measured on the expected line it stays
+        let mut f = line_at(0.0);
+        for _ in 0..5 {
+            for x in [-0.05, 0.0, 0.05] {
+                grid.add(&Vector2::new(x, 0.0));
+            }
+        }
+        assert_eq!(
+            shift_line_to_rotation(
+                &settings,
+                &mut f,
+                &mut crops,
+                &sole(),
+                &rotation,
+                &desired,
+                &grid
+            ),
+            Some(CropDecision::CopWasThere)
+        );
+        assert_eq!(f, line_at(0.0));
+    }
+
+    #[test]
+    fn a_rotation_across_the_line_or_a_polygon_foothold_is_not_a_shift() {
+        let across = LineOfRotation {
+            point: Vector2::new(0.1, 0.0),
+            direction: Vector2::new(0.0, 1.0),
+        };
+        let settings = CropSettings::default();
+        let grid = CopGrid::new(CopGridSettings::default());
+        let mut crops = 0;
+        let desired = Vector2::new(0.0, 0.0);
+        let mut f = line_at(0.0);
+        assert_eq!(
+            shift_line_to_rotation(
+                &settings,
+                &mut f,
+                &mut crops,
+                &sole(),
+                &across,
+                &desired,
+                &grid
+            ),
+            None
+        );
+        assert_eq!(f, line_at(0.0));
+        let mut full = sole();
+        let along = LineOfRotation {
+            point: Vector2::new(0.0, 0.02),
+            direction: Vector2::new(1.0, 0.0),
+        };
+        assert_eq!(
+            shift_line_to_rotation(
+                &settings,
+                &mut full,
+                &mut crops,
+                &sole(),
+                &along,
+                &desired,
+                &grid
+            ),
+            None
+        );
+        assert_eq!(full, sole());
+        assert_eq!(crops, 0);
+    }
+}
