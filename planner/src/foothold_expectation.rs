@@ -23,6 +23,9 @@ pub struct Expectation {
     pub centre_offset: f64,
     /// Why the foothold is not acceptable, if it is not.
     pub rejection: Option<String>,
+    /// Where the sole was moved to put its ankle over a line or point (the pose asked
+    /// for when `None`).
+    pub snapped: Option<SolePose2>,
 }
 
 /// The centre of the sole's contact polygon: where a foothold is best centred.
@@ -30,7 +33,11 @@ pub fn sole_centre(sole: &SoleShape) -> Point2 {
     polygon::centroid(&sole.contact_sole)
 }
 
-/// Snaps the sole at (x, y, yaw) onto the terrain and judges the foothold.
+/// Snaps the sole at (x, y, yaw) onto the terrain and judges the foothold. On a line or
+/// a point the sole also slides, in its plane, to put the ankle (the sole origin) over
+/// the line or point: the controller's ankle cannot carry the weight off to the side of a
+/// hinge. Such a foothold still farther than `max_hinge_ankle_offset` from the ankle is
+/// refused.
 pub fn expect_foothold(
     terrain: &TerrainGeometry,
     sole: &SoleShape,
@@ -39,7 +46,62 @@ pub fn expect_foothold(
     scratch: &mut SupportScratch,
 ) -> Expectation {
     let region = support_region(terrain, sole, pose, &params.support, scratch);
-    judge(region, sole, pose, params)
+    let mut e = judge(region, sole, pose, params);
+    if let Some(h) = hinge_from_ankle(&e.region) {
+        if h[0].hypot(h[1]) > HINGE_SNAP_TOLERANCE {
+            let moved_to = pose.to_world(h);
+            let moved = SolePose2::new(moved_to[0], moved_to[1], pose.yaw);
+            let region = support_region(terrain, sole, &moved, &params.support, scratch);
+            let m = judge(region, sole, &moved, params);
+            let better = |m: &Expectation| {
+                hinge_from_ankle(&m.region).is_some_and(|g| g[0].hypot(g[1]) < h[0].hypot(h[1]))
+            };
+            if m.rejection.is_none() && m.region.kind == e.region.kind && better(&m) {
+                e = Expectation {
+                    snapped: Some(moved),
+                    ..m
+                };
+            }
+        }
+    }
+    if e.rejection.is_none() {
+        if let Some(h) = hinge_from_ankle(&e.region) {
+            let off = h[0].hypot(h[1]);
+            if off > params.max_hinge_ankle_offset {
+                e.rejection = Some(format!(
+                    "the {} foothold is {:.1} cm from the ankle, beyond max_hinge_ankle_offset {:.1} cm",
+                    if e.region.kind == FootholdKind::Line { "line" } else { "point" },
+                    off * 100.0,
+                    params.max_hinge_ankle_offset * 100.0
+                ));
+            }
+        }
+    }
+    e
+}
+
+/// A slide of the sole shorter than this is not worth a second look [m].
+const HINGE_SNAP_TOLERANCE: f64 = 0.002;
+
+/// For a line or point foothold, its point nearest the ankle (the sole origin), in the
+/// sole frame; `None` for other kinds.
+fn hinge_from_ankle(region: &SupportRegion) -> Option<Point2> {
+    match region.kind {
+        FootholdKind::Line => {
+            let [a, b] = region.line_sole?;
+            let d = [b[0] - a[0], b[1] - a[1]];
+            let l2 = d[0] * d[0] + d[1] * d[1];
+            if l2 < 1e-18 {
+                return Some(a);
+            }
+            let t = -(a[0] * d[0] + a[1] * d[1]) / l2;
+            Some([a[0] + t * d[0], a[1] + t * d[1]])
+        }
+        FootholdKind::Point if !region.polygon_sole.is_empty() => {
+            Some(polygon::centroid(&region.polygon_sole))
+        }
+        _ => None,
+    }
 }
 
 /// Judges an already computed region.
@@ -139,6 +201,7 @@ fn judge_region(
         quality,
         centre_offset,
         rejection,
+        snapped: None,
     }
 }
 

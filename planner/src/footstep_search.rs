@@ -316,9 +316,17 @@ impl FootstepSearch<'_> {
                     }
                     continue;
                 }
-                let pose = FootPose {
-                    z: e.region.sole_z,
-                    ..c.pose
+                let pose = match e.snapped {
+                    Some(at) => FootPose {
+                        x: at.x,
+                        y: at.y,
+                        z: e.region.sole_z,
+                        ..c.pose
+                    },
+                    None => FootPose {
+                        z: e.region.sole_z,
+                        ..c.pose
+                    },
                 };
                 if check_reach(&stance, swing, &pose, p).is_err() {
                     rejections.reach += 1;

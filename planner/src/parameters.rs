@@ -52,6 +52,10 @@ pub struct PlannerParameters {
     pub min_line_length: f64,
     /// Whether point footholds are accepted at all.
     pub allow_points: bool,
+    /// The farthest a line or point foothold may pass from the ankle (the sole origin)
+    /// once the sole has slid to centre it [m]: with this model's ankle roll (45 N m) a
+    /// foot carrying the weight 2.5 cm beside a line rolled off it at the next lift-off.
+    pub max_hinge_ankle_offset: f64,
     /// The two footholds of a double support, together, must span this
     /// area [m^2] and this width [m] so the robot can regain balance.
     pub min_double_support_area: f64,
@@ -96,6 +100,7 @@ impl Default for PlannerParameters {
             min_foothold_area: 0.004,
             min_line_length: 0.08,
             allow_points: true,
+            max_hinge_ankle_offset: 0.01,
             min_double_support_area: 0.015,
             min_double_support_width: 0.08,
             heuristic_weight: 3.0,
@@ -118,7 +123,7 @@ impl PlannerParameters {
     /// Checks ranges and consistency; every failure names the parameter.
     pub fn validate(&self) -> Result<(), ParameterError> {
         let bad = |name: &'static str, reason: String| Err(ParameterError { name, reason });
-        let positive: [(&'static str, f64); 20] = [
+        let positive: [(&'static str, f64); 21] = [
             ("max_step_length", self.max_step_length),
             ("max_poor_step_length", self.max_poor_step_length),
             ("max_line_swing_length", self.max_line_swing_length),
@@ -133,6 +138,7 @@ impl PlannerParameters {
             ("swing_height", self.swing_height),
             ("min_foothold_area", self.min_foothold_area),
             ("min_line_length", self.min_line_length),
+            ("max_hinge_ankle_offset", self.max_hinge_ankle_offset),
             ("heuristic_weight", self.heuristic_weight),
             ("time_budget", self.time_budget),
             ("position_resolution", self.position_resolution),

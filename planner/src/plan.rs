@@ -302,13 +302,18 @@ fn check_steps(
         if let Some(r) = &e.rejection {
             reasons.push(r.clone());
         }
-        let pose = if e.region.kind == FootholdKind::Empty {
-            raw
-        } else {
-            FootPose {
+        let pose = match (e.region.kind, e.snapped) {
+            (FootholdKind::Empty, _) => raw,
+            (_, Some(at)) => FootPose {
+                x: at.x,
+                y: at.y,
                 z: e.region.sole_z,
                 ..raw
-            }
+            },
+            (_, None) => FootPose {
+                z: e.region.sole_z,
+                ..raw
+            },
         };
         if let Err(r) = check_reach(&current[stance_side.index()], s.side, &pose, params) {
             reasons.push(r);

@@ -182,6 +182,13 @@ fn check_step_against_truth(
                 err < 0.005,
                 "{name} step {i}: line {a:?}-{b:?} vs true edge {p:?}-{q:?} ({err} m)"
             );
+            // the ankle (the sole origin) is over the true edge
+            let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+            let from_ankle = (p[0] * dy - p[1] * dx).abs() / dx.hypot(dy);
+            assert!(
+                from_ankle <= 0.01 + 1e-9,
+                "{name} step {i}: the edge passes {from_ankle} m from the ankle"
+            );
         }
         FootholdKind::Full | FootholdKind::Partial | FootholdKind::Point => {
             let area = polygon::area(&f.vertices_sole);
@@ -195,11 +202,20 @@ fn check_step_against_truth(
                 "{name} step {i}: {:?} area {area} vs sampled {sampled} (hull {sampled_hull})",
                 f.kind
             );
+            // Centred like the sampled hull, or like the sampled union: a few samples of
+            // a steep face's sliver (which carries no load, and the planner drops) move
+            // the hull's centroid but hardly the union's.
             let c = polygon::centroid(&f.vertices_sole);
             let cs = polygon::centroid(&polygon::convex_hull(&samples));
+            let n = samples.len() as f64;
+            let cu = samples
+                .iter()
+                .fold([0.0, 0.0], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n]);
+            let off = |q: Point2| (c[0] - q[0]).hypot(c[1] - q[1]);
             assert!(
-                (c[0] - cs[0]).hypot(c[1] - cs[1]) < 0.005,
-                "{name} step {i}: centroid {c:?} vs {cs:?}"
+                off(cs) < 0.005 || off(cu) < 0.005,
+                "{name} step {i}: {:?} centroid {c:?} vs {cs:?} (hull), {cu:?} (union)",
+                f.kind
             );
         }
         FootholdKind::Unknown => {}

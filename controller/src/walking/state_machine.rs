@@ -22,6 +22,11 @@ const MAX_CONTINUITY_SHIFT: f64 = 0.1;
 /// Feet turned less than this from each other count as side by side for a stop [rad].
 const SQUARE_UP_YAW_TOLERANCE: f64 = 0.2;
 
+/// A planned line within this angle [rad] and distance [m] of a line found off the map
+/// is taken to be the same edge, off by as much.
+const EDGE_AHEAD_MAX_ANGLE: f64 = 0.15;
+const EDGE_AHEAD_MAX_DISTANCE: f64 = 0.05;
+
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WalkingSettings {
@@ -89,6 +94,15 @@ pub struct WalkingSettings {
     /// lateral shift was still saturating the stance ankle's roll at lift-off, and the
     /// foot, with no CoP left to lift it, caught the face of a 6 cm block.
     pub step_height_transfer_time: f64,
+    /// When exploration finds a line or point foothold farther than `restep_offset` [m]
+    /// from the ankle (a map error), the foot steps again, onto the same line or point
+    /// with the ankle above it, before the walk goes on: this model's ankle roll (45 N m)
+    /// cannot carry the whole weight 2 cm beside a line, and the foot rolled off the edge
+    /// at the next lift-off. Once per landing.
+    pub restep_off_ankle: bool,
+    pub restep_offset: f64,
+    /// How high the foot lifts for such a step [m].
+    pub restep_swing_height: f64,
 }
 
 impl Default for WalkingSettings {
@@ -115,6 +129,9 @@ impl Default for WalkingSettings {
             step_height_transfer_time: 0.5,
             settle_tolerance: 0.01,
             max_settle_time: 0.5,
+            restep_off_ankle: true,
+            restep_offset: 0.01,
+            restep_swing_height: 0.04,
         }
     }
 }
@@ -198,6 +215,8 @@ pub struct Walking {
     squaring_up: bool,
     /// How long the current to-standing phase lasts [s].
     to_standing_time: f64,
+    /// The index of the step last inserted to re-place a foot off its ankle.
+    restep: Option<usize>,
 }
 
 impl Walking {
@@ -225,6 +244,7 @@ impl Walking {
             stop_requested: false,
             squaring_up: false,
             to_standing_time: settings.final_transfer_time,
+            restep: None,
         }
     }
 
@@ -273,9 +293,12 @@ impl Walking {
             }
             *from = s.sole_pose;
         }
+        // room for a re-step at every landing, so the walk never allocates
+        steps.reserve(steps.len());
         self.steps = steps;
         self.stop_requested = false;
         self.squaring_up = false;
+        self.restep = None;
         self.begin_transfer(0, time);
         true
     }
@@ -316,6 +339,77 @@ impl Walking {
             explore: false,
             ..*like
         })
+    }
+
+    /// The step that puts the foot that landed for `step - 1` down again with its ankle
+    /// above the line or point exploration found, when that is more than
+    /// `restep_offset` away; timed like the landing, and explored again.
+    fn restep_step(&self, step: usize) -> Option<Footstep> {
+        let landed = self.steps.get(step.checked_sub(1)?)?;
+        let side = landed.side.index();
+        let foothold = &self.footholds[side];
+        if !self.settings.restep_off_ankle
+            || self.restep == Some(step - 1)
+            || !self.foothold_kinds[side].is_hinge()
+            || foothold.is_empty()
+        {
+            return None;
+        }
+        let offset = foothold.closest_point(&Vector2::zeros());
+        if offset.norm() <= self.settings.restep_offset {
+            return None;
+        }
+        // The foothold is in the planted sole frame: keep its yaw, level it.
+        let planted = &self.planted[side];
+        let yaw = planted.rotation.euler_angles().2;
+        let rotation = nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+        let translation =
+            planted.translation.vector + rotation * Vector3::new(offset.x, offset.y, 0.0);
+        let mut moved = [Vector2::zeros(); MAX_VERTICES];
+        for (m, v) in moved.iter_mut().zip(foothold.vertices()) {
+            *m = v - offset;
+        }
+        Some(Footstep {
+            sole_pose: Isometry3::from_parts(translation.into(), rotation),
+            swing_height: self.settings.restep_swing_height,
+            foothold: ConvexPolygon::hull(&moved[..foothold.len()]),
+            explore: true,
+            ..*landed
+        })
+    }
+
+    /// A line found off the map is likely the whole edge off the map: the later steps of
+    /// the same foot onto lines along the found one (parallel within
+    /// `EDGE_AHEAD_MAX_ANGLE`, within `EDGE_AHEAD_MAX_DISTANCE` of it) move with the
+    /// re-step that corrects this one, from `step` on.
+    fn correct_edge_ahead(&mut self, step: usize, restep: &Footstep) {
+        let side = restep.side;
+        let found = restep.foothold_world();
+        let v = found.vertices();
+        if restep.foothold_kind != FootholdKind::Line || v.len() != 2 {
+            return;
+        }
+        let Some(along) = (v[1] - v[0]).try_normalize(1e-9) else {
+            return;
+        };
+        let normal = Vector2::new(-along.y, along.x);
+        let planted = self.planted[side.index()].translation.vector;
+        let shift = (restep.sole_pose.translation.vector - planted).xy();
+        for s in self.steps[step..].iter_mut() {
+            let w = s.foothold_world();
+            let u = w.vertices();
+            if s.side != side || s.foothold_kind != FootholdKind::Line || u.len() != 2 {
+                continue;
+            }
+            let Some(d) = (u[1] - u[0]).try_normalize(1e-9) else {
+                continue;
+            };
+            let parallel = d.dot(&along).abs() >= EDGE_AHEAD_MAX_ANGLE.cos();
+            let near = normal.dot(&(w.centroid() - v[0])).abs() <= EDGE_AHEAD_MAX_DISTANCE;
+            if parallel && near {
+                s.sole_pose.translation.vector += Vector3::new(shift.x, shift.y, 0.0);
+            }
+        }
     }
 
     /// Honour a stop, at a touchdown, by walking one square-up step instead of the rest
@@ -642,8 +736,18 @@ impl Walking {
             Phase::Explore { step } => {
                 let landed = self.steps[step - 1].side.index();
                 let explored = t_phase >= self.settings.min_explore_time && !feet[landed].exploring;
+                // A hinge found off the ankle is stepped off at once: the longer the foot
+                // carries weight there, the further it rolls.
+                let restep = (t_phase >= self.settings.min_explore_time)
+                    .then(|| self.restep_step(step))
+                    .flatten();
                 if self.stop_requested && self.can_stop(time, icp) {
                     self.begin_to_standing(time);
+                } else if let Some(restep) = restep {
+                    self.correct_edge_ahead(step, &restep);
+                    self.steps.insert(step, restep);
+                    self.restep = Some(step);
+                    self.begin_transfer(step, time);
                 } else if explored || t_phase >= self.settings.max_explore_time {
                     self.begin_transfer(step, time);
                 }
