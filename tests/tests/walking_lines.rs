@@ -38,14 +38,24 @@ fn principal_line(p: &[[f64; 2]]) -> Option<([f64; 2], [f64; 2], f64)> {
 struct Landing {
     foot: usize,
     time: f64,
-    /// Where the sole is (world x, y) [m], and its height.
+    /// Where the sole is (world x, y) [m], its height and yaw.
     position: [f64; 2],
     sole_z: f64,
+    yaw: f64,
     /// The true contact polygon (sole frame).
     contact: Vec<[f64; 2]>,
 }
 
 impl Landing {
+    /// A point of the sole frame in world x, y.
+    fn to_world(&self, p: &[f64; 2]) -> [f64; 2] {
+        let (sin, cos) = self.yaw.sin_cos();
+        [
+            self.position[0] + cos * p[0] - sin * p[1],
+            self.position[1] + sin * p[0] + cos * p[1],
+        ]
+    }
+
     /// On a block's edge: above the start platform, and the true contact a line.
     fn on_an_edge(&self) -> bool {
         let length = |p: &[[f64; 2]]| {
@@ -100,77 +110,7 @@ fn walks_on_the_edges_of_two_rows_of_tilted_blocks() -> Result<()> {
     );
     s.operator(&["commit", plan_arg])?;
 
-    // Landings from SIM_TRUTH: a foot loaded after being unloaded; its contact polygon is
-    // taken 0.3 s later (after the touchdown transient).
-    s.keep_statuses = true;
-    let mut landings: Vec<Landing> = Vec::new();
-    let mut unloaded = [false; 2];
-    let mut pending: [Option<f64>; 2] = [None; 2];
-    let mut walked = false;
-    let t_end = s.time() + 60.0;
-    while s.time() < t_end {
-        let t_chunk = s.time() + 0.5;
-        s.run_until(t_chunk, |s| {
-            let Some(truth) = &s.truth else {
-                return Ok(());
-            };
-            let t = truth.utime as f64 * 1e-6;
-            for foot in 0..2 {
-                let f = &truth.feet[foot];
-                if f.normal_force < 20.0 {
-                    unloaded[foot] = true;
-                    pending[foot] = None;
-                } else if unloaded[foot] && f.normal_force > 150.0 {
-                    unloaded[foot] = false;
-                    pending[foot] = Some(t);
-                }
-                // a re-load of a foot that has not moved is not a new landing
-                let moved = |l: &Landing| {
-                    let p = &f.sole_pose.translation;
-                    (l.position[0] - p.x).hypot(l.position[1] - p.y) > 0.05
-                };
-                if pending[foot].is_some_and(|t0| t - t0 > 0.3) {
-                    pending[foot] = None;
-                    if landings
-                        .iter()
-                        .rev()
-                        .find(|l| l.foot == foot)
-                        .is_none_or(moved)
-                    {
-                        landings.push(Landing {
-                            foot,
-                            time: t,
-                            position: [f.sole_pose.translation.x, f.sole_pose.translation.y],
-                            sole_z: f.sole_pose.translation.z,
-                            contact: f.vertices[..f.num_vertices as usize].to_vec(),
-                        });
-                    }
-                }
-            }
-            ensure!(
-                !s.fell,
-                "the robot fell at {t:.2} s after {} landings",
-                landings.len()
-            );
-            Ok(())
-        })?;
-        if let Some(st) = &s.status {
-            walked |= st.step_index >= 0;
-            let exploring = st.feet.iter().any(|f| {
-                f.exploration_phase == foot_status_t::EXPLORE_WAITING
-                    || f.exploration_phase == foot_status_t::EXPLORE_RUNNING
-            });
-            if walked && st.state_name == "standing" && !exploring {
-                break;
-            }
-        }
-    }
-    let st = s.status.clone().context("no status")?;
-    ensure!(
-        st.state_name == "standing",
-        "not standing at the end: {}",
-        st.state_name
-    );
+    let (landings, statuses) = walk_to_the_end(&mut s, 60.0)?;
     let mut best = 0;
     let mut run = 0;
     for l in &landings {
@@ -188,7 +128,6 @@ fn walks_on_the_edges_of_two_rows_of_tilted_blocks() -> Result<()> {
     ensure!(best >= 6, "only {best} consecutive steps on edges");
 
     // Metrics from CONTROLLER_STATUS, against the truth at the end of each exploration.
-    let statuses: Vec<controller_status_t> = std::mem::take(&mut s.statuses);
     let report = exploration_report(&statuses, &landings);
     ensure!(
         report.explored >= 6,
@@ -224,6 +163,213 @@ fn walks_on_the_edges_of_two_rows_of_tilted_blocks() -> Result<()> {
     );
     let _ = std::fs::remove_dir_all(&dir);
     Ok(())
+}
+
+/// Must-show (f): the left row's edges are published 2 cm to the left of where they are.
+/// The planner plans onto the published edges; at the first left edge the foot rolls about
+/// the real one, the controller moves its line there, fits it, steps the foot again with
+/// its ankle over the edge and carries the correction to the rest of the row.
+#[test]
+fn a_line_two_centimetres_off_the_map_is_found_fitted_and_walked() -> Result<()> {
+    let scenario = scenario::embedded("lines-map-error")?;
+    let goal = scenario.goal.context("lines-map-error has a goal")?;
+    let mut s = Session::start_with("lines-map-error", 100.0, &[], true)?;
+    s.wait_standing(1.0)?;
+    let dir = std::env::temp_dir().join(format!("foothold-map-error-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let plan_file = dir.join("plan.json");
+    let plan_arg = plan_file.to_str().context("temp path is UTF-8")?;
+    let shown = s.operator(&[
+        "plan",
+        "--goal",
+        &format!("{},{},{}", goal.x, goal.y, goal.yaw),
+        "--save",
+        plan_arg,
+    ])?;
+    eprintln!("{shown}");
+    ensure!(shown.contains("ok"), "plan not ok:\n{shown}");
+    let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&plan_file)?)?;
+    let planned = plan["plan"]["steps"]
+        .as_array()
+        .context("the saved plan has steps")?
+        .clone();
+    s.operator(&["commit", plan_arg])?;
+
+    let (landings, statuses) = walk_to_the_end(&mut s, 90.0)?;
+    let on_edges = landings.iter().filter(|l| l.on_an_edge()).count();
+    ensure!(on_edges >= 10, "only {on_edges} landings on edges");
+    let feet = s.true_feet()?;
+    let mid = (feet[0].translation.vector + feet[1].translation.vector) / 2.0;
+    ensure!(
+        (mid.x - goal.x).hypot(mid.y - goal.y) < 0.1,
+        "the walk ended at ({:.2}, {:.2}), not at the goal",
+        mid.x,
+        mid.y
+    );
+
+    // The map error was there: the first left edge as planned against as touched.
+    let first_left_line = planned
+        .iter()
+        .find(|st| st["side"] == 0 && st["expected_foothold"]["kind"] == foothold_t::KIND_LINE)
+        .context("no left line step planned")?;
+    let planned_line = world_line(
+        &first_left_line["sole_pose"],
+        &first_left_line["expected_foothold"]["vertices"],
+    )?;
+    let touched = landings
+        .iter()
+        .find(|l| l.foot == 0 && l.on_an_edge())
+        .context("the left foot never landed on an edge")?;
+    let true_line: Vec<[f64; 2]> = touched
+        .contact
+        .iter()
+        .map(|v| touched.to_world(v))
+        .collect();
+    let (tc, _, _) = principal_line(&true_line).context("true contact is a line")?;
+    let (pc, pd, _) = principal_line(&planned_line).context("planned foothold is a line")?;
+    let map_error = ((tc[0] - pc[0]) * -pd[1] + (tc[1] - pc[1]) * pd[0]).abs();
+    ensure!(
+        map_error > 0.015,
+        "the planned edge is only {:.1} mm off the true one",
+        map_error * 1e3
+    );
+
+    // The estimate: every explored line within 1 cm and 5 deg of the true contact.
+    let report = exploration_report(&statuses, &landings);
+    let resteps = statuses.iter().map(|m| m.num_steps).max().unwrap_or(0) - planned.len() as i32;
+    eprintln!(
+        "map error {:.1} mm; {} explorations, {:.2} s each at most; line offset {:.1} mm, \
+         angle {:.1} deg at most; {resteps} re-steps; {on_edges} landings on edges",
+        map_error * 1e3,
+        report.explored,
+        report.max_time,
+        report.max_offset * 1e3,
+        report.max_angle,
+    );
+    ensure!(
+        report.explored >= 6,
+        "only {} explorations ended",
+        report.explored
+    );
+    ensure!(
+        report.max_offset < 0.01,
+        "line offset {:.1} mm",
+        report.max_offset * 1e3
+    );
+    ensure!(
+        report.max_angle < 5.0,
+        "line angle {:.1} deg",
+        report.max_angle
+    );
+    ensure!(
+        resteps >= 1,
+        "the foot never stepped again onto the found edge"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
+}
+
+/// A foothold's vertices (sole frame, JSON) in world x, y, from a plan step's sole pose.
+fn world_line(pose: &serde_json::Value, vertices: &serde_json::Value) -> Result<Vec<[f64; 2]>> {
+    let num = |v: &serde_json::Value| v.as_f64().context("a number");
+    let t = &pose["translation"];
+    let q = &pose["rotation"];
+    let yaw = 2.0 * num(&q["z"])?.atan2(num(&q["w"])?);
+    let (sin, cos) = yaw.sin_cos();
+    let (x, y) = (num(&t["x"])?, num(&t["y"])?);
+    vertices
+        .as_array()
+        .context("vertices")?
+        .iter()
+        .map(|v| {
+            let (a, b) = (num(&v[0])?, num(&v[1])?);
+            Ok([x + cos * a - sin * b, y + sin * a + cos * b])
+        })
+        .collect()
+}
+
+/// Follow a committed walk until the robot stands again with nothing left to explore (at
+/// most `timeout` s of sim time): its landings from SIM_TRUTH and every CONTROLLER_STATUS.
+/// A landing is a foot loaded after being unloaded; its contact polygon is taken 0.3 s
+/// later (after the touchdown transient). Fails on a fall.
+fn walk_to_the_end(
+    s: &mut Session,
+    timeout: f64,
+) -> Result<(Vec<Landing>, Vec<controller_status_t>)> {
+    s.keep_statuses = true;
+    let mut landings: Vec<Landing> = Vec::new();
+    let mut unloaded = [false; 2];
+    let mut pending: [Option<f64>; 2] = [None; 2];
+    let mut walked = false;
+    let t_end = s.time() + timeout;
+    while s.time() < t_end {
+        let t_chunk = s.time() + 0.5;
+        s.run_until(t_chunk, |s| {
+            let Some(truth) = &s.truth else {
+                return Ok(());
+            };
+            let t = truth.utime as f64 * 1e-6;
+            for foot in 0..2 {
+                let f = &truth.feet[foot];
+                if f.normal_force < 20.0 {
+                    unloaded[foot] = true;
+                    pending[foot] = None;
+                } else if unloaded[foot] && f.normal_force > 150.0 {
+                    unloaded[foot] = false;
+                    pending[foot] = Some(t);
+                }
+                // a re-load of a foot that has not moved is not a new landing
+                let moved = |l: &Landing| {
+                    let p = &f.sole_pose.translation;
+                    (l.position[0] - p.x).hypot(l.position[1] - p.y) > 0.01
+                };
+                if pending[foot].is_some_and(|t0| t - t0 > 0.3) {
+                    pending[foot] = None;
+                    if landings
+                        .iter()
+                        .rev()
+                        .find(|l| l.foot == foot)
+                        .is_none_or(moved)
+                    {
+                        let p = &f.sole_pose;
+                        landings.push(Landing {
+                            foot,
+                            time: t,
+                            position: [p.translation.x, p.translation.y],
+                            sole_z: p.translation.z,
+                            yaw: foothold_tests::session::yaw(
+                                &foothold_tests::session::pose_from_msg(p),
+                            ),
+                            contact: f.vertices[..f.num_vertices as usize].to_vec(),
+                        });
+                    }
+                }
+            }
+            ensure!(
+                !s.fell,
+                "the robot fell at {t:.2} s after {} landings",
+                landings.len()
+            );
+            Ok(())
+        })?;
+        if let Some(st) = &s.status {
+            walked |= st.step_index >= 0;
+            let exploring = st.feet.iter().any(|f| {
+                f.exploration_phase == foot_status_t::EXPLORE_WAITING
+                    || f.exploration_phase == foot_status_t::EXPLORE_RUNNING
+            });
+            if walked && st.state_name == "standing" && !exploring {
+                break;
+            }
+        }
+    }
+    let st = s.status.clone().context("no status")?;
+    ensure!(
+        st.state_name == "standing",
+        "not standing at the end: {}",
+        st.state_name
+    );
+    Ok((landings, std::mem::take(&mut s.statuses)))
 }
 
 struct ExplorationReport {
