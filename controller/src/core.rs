@@ -158,6 +158,8 @@ pub struct ControllerCore {
     whole_body: WholeBodyController,
     cmp_law: CmpLaw,
     lunging: Lunging,
+    /// Lunging on a line or point stance, after a push (see `hinge_push_icp_error`).
+    pushed_on_hinge: bool,
     walking: Option<Walking>,
     footholds: [FootholdEstimator; 2],
     full_sole: ConvexPolygon,
@@ -251,6 +253,7 @@ impl ControllerCore {
         Ok(Self {
             cmp_law: CmpLaw::new(settings.cmp),
             lunging: Lunging::new(settings.lunging),
+            pushed_on_hinge: false,
             whole_body,
             walking: None,
             footholds: [
@@ -513,13 +516,17 @@ impl ControllerCore {
         let on_hinge =
             [0, 1].map(|side| out.in_contact[side] && self.footholds[side].kind().is_hinge());
         // No lunging (momentum weight high, CMP off the support) in single support on a
-        // line or a point: with it, 7 of 18 runs walked `lines` end to end; without it in
+        // line or a point, unless pushed (`hinge_push_icp_error`): with it, 7 of 18 runs walked `lines` end to end; without it in
         // single support, 8 of 12 (the partial_footholds benchmark). In double support it
         // stays: the explore hold on two edges needed it to catch the ICP at the thin
         // support's edge (without it 2 of 6 runs of the edge-walking test passed, with it
         // 10 of 10).
         let on_a_hinge = on_hinge.iter().any(|h| *h);
-        let lunge_allowed = !single_support || !on_a_hinge;
+        let hinge_stance = single_support && on_a_hinge;
+        let pushed = (icp - out.icp.icp).norm() > self.settings.lunging.hinge_push_icp_error;
+        self.pushed_on_hinge =
+            hinge_stance && (pushed || self.pushed_on_hinge && self.lunging.is_active());
+        let lunge_allowed = !hinge_stance || self.pushed_on_hinge;
         let lunging = self.lunging.update(time, &icp, &safe) && lunge_allowed;
         let cmp = self.cmp_law.evaluate(&CmpLawInput {
             icp,

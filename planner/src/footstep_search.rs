@@ -444,10 +444,12 @@ impl FootstepSearch<'_> {
                 let key: Key = (swing, q.0, q.1, q.2, is_goal);
                 let travel = other.pose.distance_xy(&cand);
                 let (_, _, dyaw) = stance.relative(&cand);
+                let off_heading = crate::types::wrap_angle(cand.yaw - goal[swing.index()].yaw);
                 let g_lower = n.g
                     + p.cost_per_step
                     + p.cost_per_metre * travel
-                    + p.cost_per_radian * dyaw.abs();
+                    + p.cost_per_radian * dyaw.abs()
+                    + p.cost_off_heading * off_heading.abs();
                 if best_g.get(&key).is_some_and(|&bg| bg <= g_lower + 1e-12) {
                     continue;
                 }

@@ -62,7 +62,8 @@ pub struct PlannerParameters {
     pub min_double_support_width: f64,
     /// Weighted A*: f = g + w h.
     pub heuristic_weight: f64,
-    /// Wall-clock limit for one request [s].
+    /// Wall-clock limit for one request [s]. Randomly yawed line stones take up to 1.6 s
+    /// (seeds 1 to 12 of `random-lines`; 5 of them ran out of 0.5 s).
     pub time_budget: f64,
     pub max_steps: usize,
     /// Lattice resolution of step positions [m] and yaws [rad].
@@ -78,6 +79,9 @@ pub struct PlannerParameters {
     pub cost_per_radian: f64,
     pub cost_poor_foothold: f64,
     pub cost_off_centre: f64,
+    /// Cost per radian a step's yaw is off the goal's heading: without it a plan onto
+    /// `lines` walked crabwise, every foot turned 11.5° (one turn costs less than two).
+    pub cost_off_heading: f64,
     pub support: SupportSettings,
 }
 
@@ -104,7 +108,7 @@ impl Default for PlannerParameters {
             min_double_support_area: 0.015,
             min_double_support_width: 0.08,
             heuristic_weight: 3.0,
-            time_budget: 0.5,
+            time_budget: 3.0,
             max_steps: 60,
             position_resolution: 0.05,
             yaw_resolution: 0.2,
@@ -114,6 +118,7 @@ impl Default for PlannerParameters {
             cost_per_radian: 0.5,
             cost_poor_foothold: 1.0,
             cost_off_centre: 4.0,
+            cost_off_heading: 0.2,
             support: SupportSettings::default(),
         }
     }
@@ -151,7 +156,7 @@ impl PlannerParameters {
                 return bad(name, format!("must be positive and finite, got {v}"));
             }
         }
-        let non_negative: [(&'static str, f64); 8] = [
+        let non_negative: [(&'static str, f64); 9] = [
             ("max_step_back", self.max_step_back),
             ("min_double_support_area", self.min_double_support_area),
             ("min_double_support_width", self.min_double_support_width),
@@ -160,6 +165,7 @@ impl PlannerParameters {
             ("cost_per_radian", self.cost_per_radian),
             ("cost_poor_foothold", self.cost_poor_foothold),
             ("cost_off_centre", self.cost_off_centre),
+            ("cost_off_heading", self.cost_off_heading),
         ];
         for (name, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {

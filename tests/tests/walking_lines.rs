@@ -110,7 +110,7 @@ fn walks_on_the_edges_of_two_rows_of_tilted_blocks() -> Result<()> {
     );
     s.operator(&["commit", plan_arg])?;
 
-    let (landings, statuses) = walk_to_the_end(&mut s, 60.0)?;
+    let (landings, statuses) = walk_to_the_end(&mut s, 60.0, |_| Ok(()))?;
     let mut best = 0;
     let mut run = 0;
     for l in &landings {
@@ -195,7 +195,7 @@ fn a_line_two_centimetres_off_the_map_is_found_fitted_and_walked() -> Result<()>
         .clone();
     s.operator(&["commit", plan_arg])?;
 
-    let (landings, statuses) = walk_to_the_end(&mut s, 90.0)?;
+    let (landings, statuses) = walk_to_the_end(&mut s, 90.0, |_| Ok(()))?;
     let on_edges = landings.iter().filter(|l| l.on_an_edge()).count();
     ensure!(on_edges >= 10, "only {on_edges} landings on edges");
     let feet = s.true_feet()?;
@@ -269,6 +269,118 @@ fn a_line_two_centimetres_off_the_map_is_found_fitted_and_walked() -> Result<()>
     Ok(())
 }
 
+/// Must-show (d): on `lines`, in single support on an edge, a lateral push; the robot
+/// recovers by lunging: CONTROLLER_STATUS shows the desired CMP outside the support (the
+/// stance line) while it does, and the walk goes on to the goal.
+#[test]
+fn a_lateral_push_on_a_line_stance_is_recovered_by_lunging() -> Result<()> {
+    let force: f64 = std::env::var("FOOTHOLD_PUSH_N").map_or(Ok(100.0), |v| v.parse())?;
+    let duration = 0.1;
+    let scenario = scenario::embedded("lines")?;
+    let goal = scenario.goal.context("lines has a goal")?;
+    let mut s = Session::start_with("lines", 100.0, &[], true)?;
+    s.wait_standing(1.0)?;
+    let dir = std::env::temp_dir().join(format!("foothold-line-push-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let plan_file = dir.join("plan.json");
+    let plan_arg = plan_file.to_str().context("temp path is UTF-8")?;
+    let shown = s.operator(&[
+        "plan",
+        "--goal",
+        &format!("{},{},{}", goal.x, goal.y, goal.yaw),
+        "--save",
+        plan_arg,
+    ])?;
+    ensure!(shown.contains("ok"), "plan not ok:\n{shown}");
+    s.operator(&["commit", plan_arg])?;
+
+    // Push once, early in a swing off an explored edge, towards the swing foot's side.
+    let mut pushed: Option<(f64, usize)> = None;
+    let (_, statuses) = walk_to_the_end(&mut s, 90.0, |s| {
+        let Some(st) = &s.status else { return Ok(()) };
+        if pushed.is_some() || st.state_name != "swing" || st.step_index < 5 {
+            return Ok(());
+        }
+        let stance: Vec<usize> = (0..2).filter(|&k| st.feet[k].in_contact).collect();
+        let on_line = |k: usize| {
+            st.feet[k].current_foothold.kind == foothold_t::KIND_LINE
+                && st.feet[k].exploration_phase == foot_status_t::EXPLORE_DONE
+        };
+        if let [k] = stance[..] {
+            if on_line(k) {
+                let towards_swing = if k == 0 { -1.0 } else { 1.0 };
+                s.push([0.0, towards_swing * force, 0.0], duration)?;
+                pushed = Some((s.time(), k));
+                eprintln!("pushed at {:.2} s, step {}", s.time(), st.step_index);
+            }
+        }
+        Ok(())
+    })?;
+    let (t_push, stance) = pushed.context("never in single support on an explored edge")?;
+
+    // The recovery in CONTROLLER_STATUS: lunging, the CMP outside the stance line.
+    let mut outside_max: f64 = 0.0;
+    let mut lunged = false;
+    for st in &statuses {
+        let t = st.utime as f64 * 1e-6;
+        if t < t_push || t > t_push + 1.0 || !st.lunging {
+            continue;
+        }
+        lunged = true;
+        let f = &st.feet[stance];
+        if st.feet[1 - stance].in_contact || !f.in_contact {
+            continue;
+        }
+        let pose = foothold_tests::session::pose_from_msg(&f.sole_pose);
+        let line: Vec<[f64; 2]> = f.current_foothold.vertices[..f.current_foothold.num_vertices as usize]
+            .iter()
+            .map(|v| {
+                let w = pose * nalgebra::Point3::new(v[0], v[1], 0.0);
+                [w.x, w.y]
+            })
+            .collect();
+        outside_max = outside_max.max(distance_to_segment(st.cmp_desired, &line));
+    }
+    eprintln!(
+        "push {force} N for {duration} s at {t_push:.2} s on the {} stance: lunged {lunged}, \
+         CMP up to {:.1} cm outside the stance line",
+        ["left", "right"][stance],
+        outside_max * 1e2
+    );
+    ensure!(lunged, "no lunging after the push");
+    ensure!(
+        outside_max > 0.01,
+        "the desired CMP stayed within {:.1} cm of the stance line",
+        outside_max * 1e2
+    );
+    let feet = s.true_feet()?;
+    let mid = (feet[0].translation.vector + feet[1].translation.vector) / 2.0;
+    ensure!(
+        (mid.x - goal.x).hypot(mid.y - goal.y) < 0.1,
+        "the walk ended at ({:.2}, {:.2}), not at the goal",
+        mid.x,
+        mid.y
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
+}
+
+/// Distance from `p` to the segment through `line`'s first and last points (a point when
+/// it has one).
+fn distance_to_segment(p: [f64; 2], line: &[[f64; 2]]) -> f64 {
+    let (Some(a), Some(b)) = (line.first(), line.last()) else {
+        return f64::INFINITY;
+    };
+    let ab = [b[0] - a[0], b[1] - a[1]];
+    let l2 = ab[0] * ab[0] + ab[1] * ab[1];
+    let t = if l2 > 0.0 {
+        (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p[0] - a[0] - t * ab[0]).hypot(p[1] - a[1] - t * ab[1])
+}
+
 /// A foothold's vertices (sole frame, JSON) in world x, y, from a plan step's sole pose.
 fn world_line(pose: &serde_json::Value, vertices: &serde_json::Value) -> Result<Vec<[f64; 2]>> {
     let num = |v: &serde_json::Value| v.as_f64().context("a number");
@@ -295,6 +407,7 @@ fn world_line(pose: &serde_json::Value, vertices: &serde_json::Value) -> Result<
 fn walk_to_the_end(
     s: &mut Session,
     timeout: f64,
+    mut each: impl FnMut(&mut Session) -> Result<()>,
 ) -> Result<(Vec<Landing>, Vec<controller_status_t>)> {
     s.keep_statuses = true;
     let mut landings: Vec<Landing> = Vec::new();
@@ -350,7 +463,7 @@ fn walk_to_the_end(
                 "the robot fell at {t:.2} s after {} landings",
                 landings.len()
             );
-            Ok(())
+            each(s)
         })?;
         if let Some(st) = &s.status {
             walked |= st.step_index >= 0;

@@ -21,6 +21,11 @@ pub struct LungingSettings {
     pub double_support_shrink: f64,
     /// How long the ICP must be back inside before lunging ends [s].
     pub recovery_time: f64,
+    /// In single support on a line or a point the robot lunges only when pushed: when
+    /// the ICP is this far from its reference [m], and until that lunge ends. Lunging
+    /// there in the normal course of a step walked `lines` end to end in 7 of 18 runs,
+    /// not lunging 8 of 12; a walk's ICP error there stays below 3.4 cm 99 % of the time.
+    pub hinge_push_icp_error: f64,
 }
 
 impl Default for LungingSettings {
@@ -30,6 +35,7 @@ impl Default for LungingSettings {
             single_support_shrink: 0.02,
             double_support_shrink: 0.01,
             recovery_time: 0.1,
+            hinge_push_icp_error: 0.05,
         }
     }
 }
