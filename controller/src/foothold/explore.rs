@@ -12,7 +12,9 @@ pub struct ExplorationSettings {
     pub hold_time: f64,
     /// Delay after touchdown before detection and exploration start [s].
     pub start_delay: f64,
-    /// Quiet rounds of the corners without a crop that end exploration.
+    /// Quiet rounds of the corners without a crop that end exploration. DESIGN §4 (IHMC)
+    /// has 2; one round explores a line in 1 s (the goal is 1.5 s per foothold),
+    /// and the walk spends half as long in the explore hold.
     pub quiet_rounds: f64,
 }
 
@@ -22,7 +24,7 @@ impl Default for ExplorationSettings {
             move_time: 0.3,
             hold_time: 0.2,
             start_delay: 0.05,
-            quiet_rounds: 2.0,
+            quiet_rounds: 1.0,
         }
     }
 }
@@ -122,9 +124,9 @@ mod tests {
         assert!((c0 - f.vertices()[0]).norm() < 1e-12);
         let c1 = e.desired_cop(0.05 + 0.5 + 0.35, &f).unwrap();
         assert!((c1 - f.vertices()[1]).norm() < 1e-12);
-        // two quiet rounds of 4 corners x 0.5 s end it
-        assert!(e.desired_cop(0.05 + 3.99, &f).is_some());
-        assert!(e.desired_cop(0.05 + 4.01, &f).is_none());
+        // one quiet round of 4 corners x 0.5 s ends it
+        assert!(e.desired_cop(0.05 + 1.99, &f).is_some());
+        assert!(e.desired_cop(0.05 + 2.01, &f).is_none());
         assert!(e.is_finished());
     }
 }
