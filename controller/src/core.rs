@@ -490,8 +490,13 @@ impl ControllerCore {
                 ground_normal_world: Vector3::z(),
             };
             let u = self.footholds[side].update(time, dt, &m, &self.cop_desired_last[side]);
-            if u.cropped || self.footholds[side].foothold() != &walking.footholds()[side] {
-                walking.set_foothold(Side::from_index(side), *self.footholds[side].foothold());
+            let estimate = &self.footholds[side];
+            if u.cropped || estimate.foothold() != &walking.footholds()[side] {
+                walking.set_foothold(
+                    Side::from_index(side),
+                    *estimate.foothold(),
+                    estimate.kind(),
+                );
             }
             self.report.cop_desired_sole[side] = u.cop_desired;
         }

@@ -32,6 +32,11 @@ pub struct FootholdEstimatorSettings {
     pub exploration: ExplorationSettings,
     /// Weight ratio between consecutive CoP samples in the line fit (newest weighs 1).
     pub line_fit_decay: f64,
+    /// When nothing was expected and the CoP could only move along a line (its history
+    /// within `line_max_residual` RMS of one, over at least `line_min_length`), the
+    /// foothold is that line [m].
+    pub line_max_residual: f64,
+    pub line_min_length: f64,
     /// Below this normal force the measured CoP is meaningless [N].
     pub min_force: f64,
 }
@@ -46,6 +51,8 @@ impl Default for FootholdEstimatorSettings {
             grid: CopGridSettings::default(),
             exploration: ExplorationSettings::default(),
             line_fit_decay: 0.999,
+            line_max_residual: 0.003,
+            line_min_length: 0.06,
             min_force: 30.0,
         }
     }
@@ -309,23 +316,28 @@ impl FootholdEstimator {
             update.cop_desired = e.desired_cop(time, &self.foothold);
             if e.is_finished() {
                 self.exploration_time = Some(e.elapsed(time));
-                self.finish_line_fit();
+                self.finish_exploration();
             }
         }
         update.phase = self.phase(time);
         update
     }
 
-    /// On an expected line, replace the foothold by the fitted line's chord of the sole.
-    fn finish_line_fit(&mut self) {
-        if self.kind != FootholdKind::Line {
-            return;
-        }
+    /// On an expected line, replace the foothold by the fitted line's chord of the sole;
+    /// where nothing was expected, do so when the CoP history is a line.
+    fn finish_exploration(&mut self) {
         let mut buf = [Vector2::zeros(); HISTORY];
         let n = self.history_ordered(&mut buf);
         let Some(fit) = fit_line(&buf[..n], self.settings.line_fit_decay) else {
             return;
         };
+        let line_like = fit.rms_residual <= self.settings.line_max_residual
+            && fit.length >= self.settings.line_min_length;
+        match self.kind {
+            FootholdKind::Line => {}
+            FootholdKind::Unknown if line_like => self.kind = FootholdKind::Line,
+            _ => return,
+        }
         self.line = Some(fit);
         let chord = self.full_sole.chord(&fit.point, &fit.direction);
         if !chord.is_empty() {
@@ -428,6 +440,45 @@ mod tests {
         let moved = moved.expect("the line never moved");
         assert!(moved < 0.2, "the line moved only at {moved:.3} s");
         assert_fitted_to_ridge(&est, t, 0.01);
+    }
+
+    /// Nothing expected, a ridge under the sole: the crops and the CoP history make it a
+    /// line.
+    #[test]
+    fn an_unknown_foothold_on_a_ridge_is_found_to_be_a_line() {
+        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
+        est.touchdown(0.0, None, true);
+        assert_eq!(est.kind(), FootholdKind::Unknown);
+        let (t, _) = explore_on_ridge(&mut est, 0.01);
+        assert_eq!(est.kind(), FootholdKind::Line);
+        assert_fitted_to_ridge(&est, t, 0.01);
+    }
+
+    /// Nothing expected, flat ground: the CoP reaches every corner, nothing is cut and
+    /// the foothold stays the full sole.
+    #[test]
+    fn an_unknown_foothold_on_flat_ground_stays_the_sole() {
+        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
+        est.touchdown(0.0, None, true);
+        let (dt, mut t) = (1e-3, 0.0);
+        let mut cop_desired: Vector2<f64> = Vector2::zeros();
+        while t < 12.0 && est.phase(t) != ExplorationPhase::Done {
+            t += dt;
+            let m = FootMeasurement {
+                cop_sole: cop_desired + Vector2::new(2e-4 * (t * 50.0).sin(), 0.0),
+                fz: 800.0,
+                omega_world: Vector3::zeros(),
+                sole_orientation: UnitQuaternion::identity(),
+                ground_normal_world: Vector3::z(),
+            };
+            if let Some(c) = est.update(t, dt, &m, &cop_desired).cop_desired {
+                cop_desired = c;
+            }
+        }
+        assert_eq!(est.phase(t), ExplorationPhase::Done);
+        assert_eq!(est.kind(), FootholdKind::Unknown);
+        assert_eq!(*est.foothold(), sole());
+        assert!(est.fitted_line().is_none());
     }
 
     #[test]

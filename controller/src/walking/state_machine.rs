@@ -272,10 +272,12 @@ impl Walking {
         &self.footholds
     }
 
-    /// Replace a foot's foothold (exploration found a better one); takes effect in the
-    /// support polygon now and in the ICP plan at the next replan.
-    pub fn set_foothold(&mut self, side: Side, foothold: ConvexPolygon) {
+    /// Replace a foot's foothold (exploration found a better one), and what it is (an
+    /// unknown one found to be a line); takes effect in the support polygon now and in
+    /// the ICP plan at the next replan.
+    pub fn set_foothold(&mut self, side: Side, foothold: ConvexPolygon, kind: FootholdKind) {
         self.footholds[side.index()] = foothold;
+        self.foothold_kinds[side.index()] = kind;
     }
 
     /// Begin walking `steps` (already checked by the plan checker). Only from standing.
