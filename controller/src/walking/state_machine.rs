@@ -90,6 +90,10 @@ pub struct WalkingSettings {
     /// its reference [m]: on a line nothing but the next step can correct it across.
     pub settle_tolerance: f64,
     pub max_settle_time: f64,
+    /// Off a full stance the weight shift waits the same way while the ICP is farther
+    /// than this from its reference [m]: a hard landing on `point` left the ICP 17 cm
+    /// beside the new stance foot as the other lifted.
+    pub lift_off_icp_tolerance: f64,
     /// Shortest weight shift before a swing that steps up or down [s]. With 0.25 s the
     /// lateral shift was still saturating the stance ankle's roll at lift-off, and the
     /// foot, with no CoP left to lift it, caught the face of a 6 cm block.
@@ -129,6 +133,7 @@ impl Default for WalkingSettings {
             step_height_transfer_time: 0.5,
             settle_tolerance: 0.01,
             max_settle_time: 0.5,
+            lift_off_icp_tolerance: 0.05,
             restep_off_ankle: true,
             restep_offset: 0.01,
             restep_swing_height: 0.04,
@@ -415,22 +420,39 @@ impl Walking {
     }
 
     /// Honour a stop, at a touchdown, by walking one square-up step instead of the rest
-    /// of the plan. Its ICP reference starts where the old one is: the plan is linear in
-    /// its first CMP point, which is moved (by at most `MAX_CONTINUITY_SHIFT`) to make it
-    /// so.
+    /// of the plan, its ICP reference starting where the old one is.
     fn begin_square_up(&mut self, step: Footstep, time: f64) {
-        let icp_now = self.icp_plan.evaluate(self.plan_time(time)).icp;
-        let start_cmp = self.cmp_now(time);
+        let now = self.reference_now(time);
         self.steps.clear();
         self.steps.push(step);
         self.squaring_up = true;
-        self.begin_transfer(0, time);
+        self.begin_transfer_from(now, 0, time);
+    }
+
+    /// The ICP reference and the CMP now.
+    fn reference_now(&self, time: f64) -> (Vector2<f64>, Vector2<f64>) {
+        (
+            self.icp_plan.evaluate(self.plan_time(time)).icp,
+            self.cmp_now(time),
+        )
+    }
+
+    /// `begin_transfer`, with the new ICP reference starting where the old one was
+    /// (`now`: its ICP and CMP): the plan is linear in its first CMP point, which is
+    /// moved (by at most `MAX_CONTINUITY_SHIFT`) to make it so.
+    fn begin_transfer_from(
+        &mut self,
+        (icp_now, start_cmp): (Vector2<f64>, Vector2<f64>),
+        step: usize,
+        time: f64,
+    ) {
+        self.begin_transfer(step, time);
         let base_icp = self.icp_plan.evaluate(0.0).icp;
-        let probe = self.plan_from(0, start_cmp + Vector2::new(1.0, 0.0));
+        let probe = self.plan_from(step, start_cmp + Vector2::new(1.0, 0.0));
         let gain = probe.evaluate(0.0).icp.x - base_icp.x;
         let gap = icp_now - base_icp;
         if gain > 1e-6 && gap.norm() / gain <= MAX_CONTINUITY_SHIFT {
-            self.icp_plan = self.plan_from(0, start_cmp + gap / gain);
+            self.icp_plan = self.plan_from(step, start_cmp + gap / gain);
         }
     }
 
@@ -611,10 +633,13 @@ impl Walking {
         // Feet as they will be: updated as the look-ahead "lands" steps.
         let mut feet = self.planted;
         let mut holds = self.footholds;
+        let mut kinds = self.foothold_kinds;
+        let mut end = None;
         let last = (first + self.settings.lookahead_steps).min(self.steps.len());
         for step in &self.steps[first..last] {
             let stance = step.side.other().index();
-            let stance_cmp = cmp_point(&feet[stance], &holds[stance], self.settings.cmp_ankle_box);
+            let ankle_box = self.settings.cmp_ankle_box;
+            let stance_cmp = cmp_point(&feet[stance], &holds[stance], ankle_box);
             segments[n] = CmpSegment {
                 start: cmp,
                 end: stance_cmp,
@@ -629,8 +654,21 @@ impl Walking {
             cmp = stance_cmp;
             feet[step.side.index()] = step.sole_pose;
             holds[step.side.index()] = step.foothold;
+            // From a good stance onto a point to explore, the weight stays on the stance
+            // (DESIGN §4): the plan comes to rest at the explore hold (going on towards
+            // the steps beyond, the ICP landed 9 cm past the hold, outside the support
+            // of a foot and a post). From a line or point stance it falls on towards the
+            // steps beyond; onto lines it does too (resting at the hold, the re-step off
+            // a 2 cm map error fell backwards in 6 of 6 runs).
+            let explores = step.explore && self.settings.explore_footholds;
+            if explores && step.foothold_kind == FootholdKind::Point && !kinds[stance].is_hinge() {
+                let c_new = cmp_point(&step.sole_pose, &step.foothold, ankle_box);
+                end = Some(stance_cmp + (c_new - stance_cmp) * self.settings.explore_load_fraction);
+                break;
+            }
+            kinds[step.side.index()] = step.foothold_kind;
         }
-        let end = midpoint(&feet, &holds, self.settings.cmp_ankle_box);
+        let end = end.unwrap_or_else(|| midpoint(&feet, &holds, self.settings.cmp_ankle_box));
         segments[n] = CmpSegment {
             start: cmp,
             end,
@@ -676,11 +714,15 @@ impl Walking {
             Phase::Transfer { step } => {
                 let s = &self.steps[step];
                 let poor_stance = self.foothold_kinds[s.side.other().index()].is_hinge();
-                let settled = !poor_stance
-                    || t_phase >= s.transfer_time + self.settings.max_settle_time
+                let tolerance = if poor_stance {
+                    self.settings.settle_tolerance
+                } else {
+                    self.settings.lift_off_icp_tolerance
+                };
+                let settled = t_phase >= s.transfer_time + self.settings.max_settle_time
                     || icp.is_none_or(|icp| {
                         let reference = self.icp_plan.evaluate(self.plan_time(time)).icp;
-                        (icp - reference).norm() <= self.settings.settle_tolerance
+                        (icp - reference).norm() <= tolerance
                     });
                 let stop = (self.stop_requested && !self.squaring_up)
                     .then(|| self.stop_action(s.side, s, true, time, icp));

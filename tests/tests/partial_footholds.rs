@@ -1,8 +1,10 @@
-//! Walking on line footholds (issue 7, must-show (a)): the planner plans onto the two
-//! rows of 45° blocks of `lines` with line footholds that ask for exploration; the
-//! controller explores each new edge in double support, fits the line and walks on.
-//! Sim, estimator, controller and planner run as separate processes over LCM, in
-//! lockstep with the sim's default noise; SIM_TRUTH judges, the controller never sees it.
+//! Walking on partial footholds (issue 7's must-shows): line contacts on the edges of
+//! 45° blocks (a), a lateral push on a line stance (d), a map error (f), and 2 x 2 cm
+//! posts (c). The planner plans (or checks and snaps the operator's steps) with expected
+//! footholds that ask for exploration; the controller explores each new foothold in
+//! double support, fits it and walks on. Sim, estimator, controller and planner run as
+//! separate processes over LCM, in lockstep with the sim's default noise; SIM_TRUTH
+//! judges, the controller never sees it.
 
 use anyhow::{ensure, Context, Result};
 use foothold_tests::session::Session;
@@ -54,6 +56,18 @@ impl Landing {
             self.position[0] + cos * p[0] - sin * p[1],
             self.position[1] + sin * p[0] + cos * p[1],
         ]
+    }
+
+    /// On a post: the true contact within the post's 2 x 2 cm top (and not nothing).
+    fn on_a_post(&self) -> bool {
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for v in &self.contact {
+            for k in 0..2 {
+                lo[k] = lo[k].min(v[k]);
+                hi[k] = hi[k].max(v[k]);
+            }
+        }
+        !self.contact.is_empty() && hi[0] - lo[0] < 0.025 && hi[1] - lo[1] < 0.025
     }
 
     /// On a block's edge: above the start platform, and the true contact a line.
@@ -380,6 +394,84 @@ fn distance_to_segment(p: [f64; 2], line: &[[f64; 2]]) -> f64 {
         0.0
     };
     (p[0] - a[0] - t * ab[0]).hypot(p[1] - a[1] - t * ab[1])
+}
+
+/// Must-show (c): `point`, the left foot on 2 x 2 cm posts, the right on a flat strip;
+/// operator steps, checked and snapped by the planner, alternate a post and a full
+/// foothold, the right foot coming beside the left each time. Six steps onto the posts'
+/// row: three on posts, three on the strip.
+#[test]
+fn walks_on_two_centimetre_posts_alternating_with_full_footholds() -> Result<()> {
+    let mut s = Session::start_with("point", 80.0, &[], true)?;
+    s.wait_standing(1.0)?;
+    let dir = std::env::temp_dir().join(format!("foothold-point-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let mut steps =
+        vec![r#"{"side": "left", "x": 0.15, "y": 0.125, "z": 0, "yaw": 0}"#.to_string()];
+    steps.push(r#"{"side": "right", "x": 0.35, "y": -0.125, "z": 0, "yaw": 0}"#.into());
+    for x in [0.6, 1.0, 1.4] {
+        steps.push(format!(
+            r#"{{"side": "left", "x": {x}, "y": 0.125, "z": 0, "yaw": 0}}"#
+        ));
+        steps.push(format!(
+            r#"{{"side": "right", "x": {x}, "y": -0.125, "z": 0, "yaw": 0}}"#
+        ));
+    }
+    let steps_file = dir.join("steps.json");
+    std::fs::write(&steps_file, format!("[{}]", steps.join(",")))?;
+    let plan_file = dir.join("plan.json");
+    let plan_arg = plan_file.to_str().context("temp path is UTF-8")?;
+    let shown = s.operator(&[
+        "plan",
+        "--steps",
+        steps_file.to_str().context("temp path is UTF-8")?,
+        "--save",
+        plan_arg,
+    ])?;
+    eprintln!("{shown}");
+    ensure!(shown.contains("ok"), "plan not ok:\n{shown}");
+    let planned_points = shown.matches(" point ").count();
+    ensure!(
+        planned_points >= 3,
+        "only {planned_points} point steps planned"
+    );
+    s.operator(&["commit", plan_arg])?;
+
+    let (landings, statuses) = walk_to_the_end(&mut s, 70.0, |_| false, |_| Ok(()))?;
+    for l in &landings {
+        eprintln!(
+            "{:.2} s {} foot at ({:.2}, {:.2}): contact {:?}, on a post: {}",
+            l.time,
+            ["left", "right"][l.foot],
+            l.position[0],
+            l.position[1],
+            l.contact,
+            l.on_a_post()
+        );
+    }
+    let on_posts = landings
+        .iter()
+        .filter(|l| l.foot == 0 && l.on_a_post())
+        .count();
+    let beside = landings
+        .iter()
+        .filter(|l| l.foot == 1 && l.position[0] > 0.5)
+        .count();
+    ensure!(on_posts >= 3, "only {on_posts} landings on posts");
+    ensure!(
+        beside >= 3,
+        "only {beside} steps on the strip beside the posts"
+    );
+    let report = exploration_report(&statuses, &landings);
+    eprintln!(
+        "{on_posts} steps on posts, {beside} beside them; {} explorations, {:.2} s each at \
+         most; CMP at most {:.1} cm from the CoP",
+        report.explored,
+        report.max_time,
+        report.cmp_cop_max * 1e2
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
 }
 
 /// A foothold's vertices (sole frame, JSON) in world x, y, from a plan step's sole pose.
