@@ -324,8 +324,17 @@ impl FootholdEstimator {
     }
 
     /// On an expected line, replace the foothold by the fitted line's chord of the sole;
-    /// where nothing was expected, do so when the CoP history is a line.
+    /// where nothing was expected, do so when the CoP history is a line. On an expected
+    /// point, the foothold is where the CoP was (its hull): the post is there, wherever
+    /// the foot landed on it.
     fn finish_exploration(&mut self) {
+        if self.kind == FootholdKind::Point {
+            let hull = self.cop_hull();
+            if !hull.is_empty() {
+                self.foothold = hull;
+            }
+            return;
+        }
         let mut buf = [Vector2::zeros(); HISTORY];
         let n = self.history_ordered(&mut buf);
         let Some(fit) = fit_line(&buf[..n], self.settings.line_fit_decay) else {
@@ -479,6 +488,52 @@ mod tests {
         assert_eq!(est.kind(), FootholdKind::Unknown);
         assert_eq!(*est.foothold(), sole());
         assert!(est.fitted_line().is_none());
+    }
+
+    /// A post 3 cm ahead of where the plan expected it: the CoP stays on the post while
+    /// exploration asks for the expected corners; at the end the foothold is the post.
+    #[test]
+    fn a_point_foothold_ends_where_the_cop_was() {
+        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
+        let expected = ConvexPolygon::hull(&[
+            Vector2::new(-0.01, -0.01),
+            Vector2::new(0.01, -0.01),
+            Vector2::new(0.01, 0.01),
+            Vector2::new(-0.01, 0.01),
+        ]);
+        est.touchdown(0.0, Some((&expected, FootholdKind::Point)), true);
+        let post = Vector2::new(0.03, 0.005);
+        let (dt, mut t) = (1e-3, 0.0);
+        let mut cop_desired: Vector2<f64> = Vector2::zeros();
+        while t < 12.0 && est.phase(t) != ExplorationPhase::Done {
+            t += dt;
+            // the CoP cannot leave the 2 x 2 cm post
+            let cop = Vector2::new(
+                cop_desired.x.clamp(post.x - 0.01, post.x + 0.01),
+                cop_desired.y.clamp(post.y - 0.01, post.y + 0.01),
+            );
+            let m = FootMeasurement {
+                cop_sole: cop,
+                fz: 800.0,
+                omega_world: Vector3::zeros(),
+                sole_orientation: UnitQuaternion::identity(),
+                ground_normal_world: Vector3::z(),
+            };
+            if let Some(c) = est.update(t, dt, &m, &cop_desired).cop_desired {
+                cop_desired = c;
+            }
+        }
+        assert_eq!(est.phase(t), ExplorationPhase::Done);
+        let f = est.foothold();
+        assert!(
+            (f.centroid() - Vector2::new(0.02, 0.0)).norm() < 0.005,
+            "foothold centred at {}",
+            f.centroid()
+        );
+        assert!(f
+            .vertices()
+            .iter()
+            .all(|v| (v - post).amax() <= 0.01 + 1e-9));
     }
 
     #[test]

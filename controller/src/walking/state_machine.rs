@@ -733,14 +733,19 @@ impl Walking {
                 } else if t_phase >= s.transfer_time && settled {
                     let s = &self.steps[step];
                     let lift = feet[s.side.index()].sole_pose;
-                    self.swing = Some(SwingTrajectory::new(
+                    let swing = SwingTrajectory::new(
                         lift.translation.vector,
                         lift.rotation,
                         s.sole_pose.translation.vector,
                         s.sole_pose.rotation,
                         s.swing_time,
                         s.swing_height,
-                    ));
+                    );
+                    self.swing = Some(if s.foothold_kind == FootholdKind::Point {
+                        swing.arriving_early()
+                    } else {
+                        swing
+                    });
                     // the plan resumes where settling held it
                     self.plan_start += t_phase - s.transfer_time;
                     self.phase = Phase::Swing { step };

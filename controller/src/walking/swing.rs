@@ -109,6 +109,14 @@ impl SwingTrajectory {
         self.duration
     }
 
+    /// The same swing, arriving over its landing spot `LIFT_FRACTION` of the swing before
+    /// touchdown and coming straight down: for a post, where a foot still moving forward
+    /// as it lands stops short of the target (3 to 4 cm on `point`).
+    pub fn arriving_early(mut self) -> Self {
+        self.horizontal_window[1] = self.horizontal_window[1].min(1.0 - LIFT_FRACTION);
+        self
+    }
+
     pub fn sample(&self, t: f64) -> SwingSample {
         let tau = t / self.duration;
         let (h, dh, ddh) = min_jerk_in(tau, self.horizontal_window);
@@ -171,6 +179,22 @@ mod tests {
         let turned = tr.sample(0.6 * ORIENTATION_FRACTION);
         assert!((turned.orientation.euler_angles().2 - 0.4).abs() < 1e-12);
         assert!(turned.angular_velocity.norm() < 1e-12);
+    }
+
+    #[test]
+    fn an_early_arrival_is_over_the_target_before_it_comes_down() {
+        let q = UnitQuaternion::identity();
+        let end = Vector3::new(0.4, 0.0, 0.0);
+        let tr = SwingTrajectory::new(Vector3::zeros(), q, end, q, 0.5, 0.1).arriving_early();
+        let over = tr.sample(0.5 * (1.0 - LIFT_FRACTION));
+        assert!((over.position.xy() - end.xy()).norm() < 1e-12);
+        assert!(
+            over.position.z > 0.01,
+            "already down at {}",
+            over.position.z
+        );
+        let landed = tr.sample(0.5);
+        assert!((landed.position - end).norm() < 1e-12 && landed.velocity.norm() < 1e-12);
     }
 
     #[test]
