@@ -90,39 +90,18 @@ fn walks_on_the_edges_of_two_rows_of_tilted_blocks() -> Result<()> {
     // Operator steps onto the lines, checked and snapped by the planner, which gives each
     // its expected foothold: two on the start platform, then six on the edges, each foot
     // joining the other before the next one moves on, ending on two edges.
-    let dir = std::env::temp_dir().join(format!("foothold-lines-{}", std::process::id()));
-    std::fs::create_dir_all(&dir)?;
-    let steps_file = dir.join("steps.json");
     let mut steps = Vec::new();
     for (x, z) in [(0.1, 0.0), (0.45, 0.06), (0.6, 0.06), (0.9, 0.06)] {
         for (side, y) in [("left", 0.125), ("right", -0.125)] {
-            steps.push(format!(
-                r#"{{"side": "{side}", "x": {x}, "y": {y}, "z": {z}, "yaw": 0}}"#
-            ));
+            steps.push((side, x, y, z));
         }
     }
-    std::fs::write(&steps_file, format!("[{}]", steps.join(",")))?;
-    let plan_file = dir.join("plan.json");
-    let plan_arg = plan_file.to_str().context("temp path is UTF-8")?;
-    let shown = s.operator(&[
-        "plan",
-        "--steps",
-        steps_file.to_str().context("temp path is UTF-8")?,
-        "--save",
-        plan_arg,
-        "--png",
-        dir.join("plan.png")
-            .to_str()
-            .context("temp path is UTF-8")?,
-    ])?;
-    eprintln!("{shown}");
-    ensure!(shown.contains("ok"), "plan not ok:\n{shown}");
+    let shown = plan_steps_and_commit(&s, "lines", &steps)?;
     let planned_lines = shown.matches(" line ").count();
     ensure!(
         planned_lines >= 6,
         "only {planned_lines} line steps planned"
     );
-    s.operator(&["commit", plan_arg])?;
 
     let (landings, statuses) = walk_to_the_end(&mut s, 60.0, |_| false, |_| Ok(()))?;
     let mut best = 0;
@@ -159,24 +138,7 @@ fn walks_on_the_edges_of_two_rows_of_tilted_blocks() -> Result<()> {
         report.cop_rms * 1e2,
         report.cmp_cop_max * 1e2
     );
-    // The paper explores for 1-3 s; the design's timing takes 2 s on a line.
-    ensure!(
-        report.max_time <= 3.0,
-        "exploration took {:.2} s",
-        report.max_time
-    );
-    ensure!(
-        report.max_offset < 0.01,
-        "line offset {:.1} mm",
-        report.max_offset * 1e3
-    );
-    ensure!(
-        report.max_angle < 5.0,
-        "line angle {:.1} deg",
-        report.max_angle
-    );
-    let _ = std::fs::remove_dir_all(&dir);
-    Ok(())
+    report.ensure_line_goals()
 }
 
 /// Must-show (f): the left row's edges are published 2 cm to the left of where they are.
@@ -185,29 +147,11 @@ fn walks_on_the_edges_of_two_rows_of_tilted_blocks() -> Result<()> {
 /// over the edge, fits the line, and carries the correction to the rest of the row.
 #[test]
 fn a_line_two_centimetres_off_the_map_is_found_fitted_and_walked() -> Result<()> {
-    let scenario = scenario::embedded("lines-map-error")?;
-    let goal = scenario.goal.context("lines-map-error has a goal")?;
-    let mut s = Session::start_with("lines-map-error", 100.0, &[], true)?;
-    s.wait_standing(1.0)?;
-    let dir = std::env::temp_dir().join(format!("foothold-map-error-{}", std::process::id()));
-    std::fs::create_dir_all(&dir)?;
-    let plan_file = dir.join("plan.json");
-    let plan_arg = plan_file.to_str().context("temp path is UTF-8")?;
-    let shown = s.operator(&[
-        "plan",
-        "--goal",
-        &format!("{},{},{}", goal.x, goal.y, goal.yaw),
-        "--save",
-        plan_arg,
-    ])?;
-    eprintln!("{shown}");
-    ensure!(shown.contains("ok"), "plan not ok:\n{shown}");
-    let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&plan_file)?)?;
+    let (mut s, _, plan) = walk_to_the_goal("lines-map-error")?;
     let planned = plan["plan"]["steps"]
         .as_array()
         .context("the saved plan has steps")?
         .clone();
-    s.operator(&["commit", plan_arg])?;
 
     // Judged over the first eight landings on edges: the corrected one, its re-step and
     // six more along both rows (must-show (a)'s count). How often whole walks reach the
@@ -261,21 +205,11 @@ fn a_line_two_centimetres_off_the_map_is_found_fitted_and_walked() -> Result<()>
         "only {} explorations ended",
         report.explored
     );
-    ensure!(
-        report.max_offset < 0.01,
-        "line offset {:.1} mm",
-        report.max_offset * 1e3
-    );
-    ensure!(
-        report.max_angle < 5.0,
-        "line angle {:.1} deg",
-        report.max_angle
-    );
+    report.ensure_line_goals()?;
     ensure!(
         resteps >= 1,
         "the foot never stepped again onto the found edge"
     );
-    let _ = std::fs::remove_dir_all(&dir);
     Ok(())
 }
 
@@ -288,23 +222,7 @@ fn a_line_two_centimetres_off_the_map_is_found_fitted_and_walked() -> Result<()>
 fn a_lateral_push_on_a_line_stance_is_recovered_by_lunging() -> Result<()> {
     let force: f64 = std::env::var("FOOTHOLD_PUSH_N").map_or(Ok(135.0), |v| v.parse())?;
     let duration = 0.1;
-    let scenario = scenario::embedded("lines")?;
-    let goal = scenario.goal.context("lines has a goal")?;
-    let mut s = Session::start_with("lines", 100.0, &[], true)?;
-    s.wait_standing(1.0)?;
-    let dir = std::env::temp_dir().join(format!("foothold-line-push-{}", std::process::id()));
-    std::fs::create_dir_all(&dir)?;
-    let plan_file = dir.join("plan.json");
-    let plan_arg = plan_file.to_str().context("temp path is UTF-8")?;
-    let shown = s.operator(&[
-        "plan",
-        "--goal",
-        &format!("{},{},{}", goal.x, goal.y, goal.yaw),
-        "--save",
-        plan_arg,
-    ])?;
-    ensure!(shown.contains("ok"), "plan not ok:\n{shown}");
-    s.operator(&["commit", plan_arg])?;
+    let (mut s, goal, _) = walk_to_the_goal("lines")?;
 
     // Push once, early in a swing off an explored edge, towards the swing foot's side.
     let mut pushed: Option<(f64, usize)> = None;
@@ -377,7 +295,6 @@ fn a_lateral_push_on_a_line_stance_is_recovered_by_lunging() -> Result<()> {
         mid.x,
         mid.y
     );
-    let _ = std::fs::remove_dir_all(&dir);
     Ok(())
 }
 
@@ -407,38 +324,17 @@ fn distance_to_segment(p: [f64; 2], line: &[[f64; 2]]) -> f64 {
 fn walks_on_two_centimetre_posts_alternating_with_full_footholds() -> Result<()> {
     let mut s = Session::start_with("point", 80.0, &[], true)?;
     s.wait_standing(1.0)?;
-    let dir = std::env::temp_dir().join(format!("foothold-point-{}", std::process::id()));
-    std::fs::create_dir_all(&dir)?;
-    let mut steps =
-        vec![r#"{"side": "left", "x": 0.15, "y": 0.125, "z": 0, "yaw": 0}"#.to_string()];
-    steps.push(r#"{"side": "right", "x": 0.35, "y": -0.125, "z": 0, "yaw": 0}"#.into());
+    let mut steps = vec![("left", 0.15, 0.125, 0.0), ("right", 0.35, -0.125, 0.0)];
     for x in [0.6, 1.0, 1.4] {
-        steps.push(format!(
-            r#"{{"side": "left", "x": {x}, "y": 0.125, "z": 0, "yaw": 0}}"#
-        ));
-        steps.push(format!(
-            r#"{{"side": "right", "x": {x}, "y": -0.125, "z": 0, "yaw": 0}}"#
-        ));
+        steps.push(("left", x, 0.125, 0.0));
+        steps.push(("right", x, -0.125, 0.0));
     }
-    let steps_file = dir.join("steps.json");
-    std::fs::write(&steps_file, format!("[{}]", steps.join(",")))?;
-    let plan_file = dir.join("plan.json");
-    let plan_arg = plan_file.to_str().context("temp path is UTF-8")?;
-    let shown = s.operator(&[
-        "plan",
-        "--steps",
-        steps_file.to_str().context("temp path is UTF-8")?,
-        "--save",
-        plan_arg,
-    ])?;
-    eprintln!("{shown}");
-    ensure!(shown.contains("ok"), "plan not ok:\n{shown}");
+    let shown = plan_steps_and_commit(&s, "point", &steps)?;
     let planned_points = shown.matches(" point ").count();
     ensure!(
         planned_points >= 3,
         "only {planned_points} point steps planned"
     );
-    s.operator(&["commit", plan_arg])?;
 
     let (landings, statuses) = walk_to_the_end(&mut s, 70.0, |_| false, |_| Ok(()))?;
     for l in &landings {
@@ -473,8 +369,67 @@ fn walks_on_two_centimetre_posts_alternating_with_full_footholds() -> Result<()>
         report.max_time,
         report.cmp_cop_max * 1e2
     );
-    let _ = std::fs::remove_dir_all(&dir);
     Ok(())
+}
+
+/// Operator steps (side, x, y, z; yaw 0), checked and snapped by the planner, then
+/// committed: what `foothold plan` showed.
+fn plan_steps_and_commit(
+    s: &Session,
+    name: &str,
+    steps: &[(&str, f64, f64, f64)],
+) -> Result<String> {
+    let dir = std::env::temp_dir().join(format!("foothold-{name}-steps-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let json: Vec<String> = steps
+        .iter()
+        .map(|(side, x, y, z)| {
+            format!(r#"{{"side": "{side}", "x": {x}, "y": {y}, "z": {z}, "yaw": 0}}"#)
+        })
+        .collect();
+    let steps_file = dir.join("steps.json");
+    std::fs::write(&steps_file, format!("[{}]", json.join(",")))?;
+    let plan_file = dir.join("plan.json");
+    let plan_arg = plan_file.to_str().context("temp path is UTF-8")?;
+    let shown = s.operator(&[
+        "plan",
+        "--steps",
+        steps_file.to_str().context("temp path is UTF-8")?,
+        "--save",
+        plan_arg,
+    ])?;
+    eprintln!("{shown}");
+    ensure!(shown.contains("ok"), "plan not ok:\n{shown}");
+    s.operator(&["commit", plan_arg])?;
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(shown)
+}
+
+/// Start a session on the embedded scenario `name` with the planner, plan to its goal and
+/// commit the plan: the session, the goal and the plan as the operator tool saved it.
+fn walk_to_the_goal(name: &str) -> Result<(Session, scenario::Goal, serde_json::Value)> {
+    let goal = scenario::embedded(name)?
+        .goal
+        .with_context(|| format!("{name} has a goal"))?;
+    let mut s = Session::start_with(name, 100.0, &[], true)?;
+    s.wait_standing(1.0)?;
+    let dir = std::env::temp_dir().join(format!("foothold-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let plan_file = dir.join("plan.json");
+    let plan_arg = plan_file.to_str().context("temp path is UTF-8")?;
+    let shown = s.operator(&[
+        "plan",
+        "--goal",
+        &format!("{},{},{}", goal.x, goal.y, goal.yaw),
+        "--save",
+        plan_arg,
+    ])?;
+    eprintln!("{shown}");
+    ensure!(shown.contains("ok"), "plan not ok:\n{shown}");
+    let plan = serde_json::from_str(&std::fs::read_to_string(&plan_file)?)?;
+    s.operator(&["commit", plan_arg])?;
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok((s, goal, plan))
 }
 
 /// A foothold's vertices (sole frame, JSON) in world x, y, from a plan step's sole pose.
@@ -593,6 +548,25 @@ struct ExplorationReport {
     max_angle: f64,
     cop_rms: f64,
     cmp_cop_max: f64,
+}
+
+impl ExplorationReport {
+    /// The issue's goals for lines: each exploration within 1.5 s (the paper's take 1 to
+    /// 3 s), the fitted line within 1 cm and 5° of the true contact.
+    fn ensure_line_goals(&self) -> Result<()> {
+        ensure!(
+            self.max_time <= 1.5,
+            "exploration took {:.2} s",
+            self.max_time
+        );
+        ensure!(
+            self.max_offset < 0.01,
+            "line offset {:.1} mm",
+            self.max_offset * 1e3
+        );
+        ensure!(self.max_angle < 5.0, "line angle {:.1} deg", self.max_angle);
+        Ok(())
+    }
 }
 
 /// Each exploration's time and its fitted line against the true contact of the landing

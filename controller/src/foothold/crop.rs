@@ -101,14 +101,7 @@ mod tests {
     use super::super::cop_grid::CopGridSettings;
     use super::*;
 
-    fn sole() -> ConvexPolygon {
-        ConvexPolygon::hull(&[
-            Vector2::new(-0.0905, 0.0669),
-            Vector2::new(-0.0905, -0.0669),
-            Vector2::new(0.1725, 0.0669),
-            Vector2::new(0.1725, -0.0669),
-        ])
-    }
+    use super::super::test_sole as sole;
 
     /// The foot rests on an edge along x at y = 0: pushing the CoP to +y rotates it.
     #[test]

@@ -359,35 +359,22 @@ impl FootholdEstimator {
 mod tests {
     use super::*;
 
-    fn sole() -> ConvexPolygon {
-        ConvexPolygon::hull(&[
-            Vector2::new(-0.0905, 0.0669),
-            Vector2::new(-0.0905, -0.0669),
-            Vector2::new(0.1725, 0.0669),
-            Vector2::new(0.1725, -0.0669),
-        ])
-    }
+    use super::super::test_sole as sole;
 
-    /// A toy plant for a foot on a ridge along x at `ridge_y`: the measured CoP follows
-    /// the desired one along the ridge but cannot leave it, and the foot rolls when asked
-    /// to. Runs exploration to its end; returns the end time and when the foothold first
-    /// changed.
-    fn explore_on_ridge(est: &mut FootholdEstimator, ridge_y: f64) -> (f64, Option<f64>) {
+    /// Run exploration to its end against a toy plant: `plant(t, cop_desired)` gives the
+    /// measured CoP and the foot's roll rate [rad/s]. Returns the end time and when the
+    /// foothold first changed.
+    fn explore_with(
+        est: &mut FootholdEstimator,
+        plant: impl Fn(f64, &Vector2<f64>) -> (Vector2<f64>, f64),
+    ) -> (f64, Option<f64>) {
         let dt = 1e-3;
-        let mut cop_desired: Vector2<f64> = Vector2::new(0.0, 0.0);
+        let mut cop_desired: Vector2<f64> = Vector2::zeros();
         let mut t = 0.0;
         let mut first_change = None;
         while t < 12.0 && est.phase(t) != ExplorationPhase::Done {
             t += dt;
-            // the CoP can only be on the ridge (plus a little noise)
-            let wobble = 2e-4 * (t * 50.0).sin();
-            let cop = Vector2::new(cop_desired.x.clamp(-0.09, 0.17), ridge_y + wobble);
-            // the foot rolls about the ridge towards the desired CoP side
-            let roll = if (cop_desired.y - ridge_y).abs() > 0.004 {
-                -(cop_desired.y - ridge_y).signum()
-            } else {
-                0.0
-            };
+            let (cop, roll) = plant(t, &cop_desired);
             let m = FootMeasurement {
                 cop_sole: cop,
                 fz: 800.0,
@@ -404,6 +391,23 @@ mod tests {
             }
         }
         (t, first_change)
+    }
+
+    /// A foot on a ridge along x at `ridge_y`: the measured CoP follows the desired one
+    /// along the ridge but cannot leave it, and the foot rolls when asked to.
+    fn explore_on_ridge(est: &mut FootholdEstimator, ridge_y: f64) -> (f64, Option<f64>) {
+        explore_with(est, |t, cop_desired| {
+            // the CoP can only be on the ridge (plus a little noise)
+            let wobble = 2e-4 * (t * 50.0).sin();
+            let cop = Vector2::new(cop_desired.x.clamp(-0.09, 0.17), ridge_y + wobble);
+            // the foot rolls about the ridge towards the desired CoP side
+            let roll = if (cop_desired.y - ridge_y).abs() > 0.004 {
+                -(cop_desired.y - ridge_y).signum()
+            } else {
+                0.0
+            };
+            (cop, roll)
+        })
     }
 
     fn assert_fitted_to_ridge(est: &FootholdEstimator, t: f64, ridge_y: f64) {
@@ -469,21 +473,12 @@ mod tests {
     fn an_unknown_foothold_on_flat_ground_stays_the_sole() {
         let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
         est.touchdown(0.0, None, true);
-        let (dt, mut t) = (1e-3, 0.0);
-        let mut cop_desired: Vector2<f64> = Vector2::zeros();
-        while t < 12.0 && est.phase(t) != ExplorationPhase::Done {
-            t += dt;
-            let m = FootMeasurement {
-                cop_sole: cop_desired + Vector2::new(2e-4 * (t * 50.0).sin(), 0.0),
-                fz: 800.0,
-                omega_world: Vector3::zeros(),
-                sole_orientation: UnitQuaternion::identity(),
-                ground_normal_world: Vector3::z(),
-            };
-            if let Some(c) = est.update(t, dt, &m, &cop_desired).cop_desired {
-                cop_desired = c;
-            }
-        }
+        let (t, _) = explore_with(&mut est, |t, cop_desired| {
+            (
+                cop_desired + Vector2::new(2e-4 * (t * 50.0).sin(), 0.0),
+                0.0,
+            )
+        });
         assert_eq!(est.phase(t), ExplorationPhase::Done);
         assert_eq!(est.kind(), FootholdKind::Unknown);
         assert_eq!(*est.foothold(), sole());
@@ -503,26 +498,14 @@ mod tests {
         ]);
         est.touchdown(0.0, Some((&expected, FootholdKind::Point)), true);
         let post = Vector2::new(0.03, 0.005);
-        let (dt, mut t) = (1e-3, 0.0);
-        let mut cop_desired: Vector2<f64> = Vector2::zeros();
-        while t < 12.0 && est.phase(t) != ExplorationPhase::Done {
-            t += dt;
-            // the CoP cannot leave the 2 x 2 cm post
+        // the CoP cannot leave the 2 x 2 cm post
+        let (t, _) = explore_with(&mut est, |_, cop_desired| {
             let cop = Vector2::new(
                 cop_desired.x.clamp(post.x - 0.01, post.x + 0.01),
                 cop_desired.y.clamp(post.y - 0.01, post.y + 0.01),
             );
-            let m = FootMeasurement {
-                cop_sole: cop,
-                fz: 800.0,
-                omega_world: Vector3::zeros(),
-                sole_orientation: UnitQuaternion::identity(),
-                ground_normal_world: Vector3::z(),
-            };
-            if let Some(c) = est.update(t, dt, &m, &cop_desired).cop_desired {
-                cop_desired = c;
-            }
-        }
+            (cop, 0.0)
+        });
         assert_eq!(est.phase(t), ExplorationPhase::Done);
         let f = est.foothold();
         assert!(

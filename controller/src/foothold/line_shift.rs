@@ -59,17 +59,31 @@ mod tests {
     use super::super::cop_grid::CopGridSettings;
     use super::*;
 
-    fn sole() -> ConvexPolygon {
-        ConvexPolygon::hull(&[
-            Vector2::new(-0.0905, 0.0669),
-            Vector2::new(-0.0905, -0.0669),
-            Vector2::new(0.1725, 0.0669),
-            Vector2::new(0.1725, -0.0669),
-        ])
-    }
+    use super::super::test_sole as sole;
 
     fn line_at(y: f64) -> ConvexPolygon {
         sole().chord(&Vector2::new(0.0, y), &Vector2::new(1.0, 0.0))
+    }
+
+    /// Shift `foothold` with the default settings, `crops` done so far and the CoP asked
+    /// for at `desired`.
+    fn shift(
+        foothold: &mut ConvexPolygon,
+        crops: &mut u32,
+        rotation: &LineOfRotation,
+        desired: Vector2<f64>,
+        grid: &CopGrid,
+    ) -> Option<CropDecision> {
+        let settings = CropSettings::default();
+        shift_line_to_rotation(
+            &settings,
+            foothold,
+            crops,
+            &sole(),
+            rotation,
+            &desired,
+            grid,
+        )
     }
 
     #[test]
@@ -79,21 +93,12 @@ mod tests {
             point: Vector2::new(0.03, -0.02),
             direction: Vector2::new(-1.0, -0.02).normalize(),
         };
-        let settings = CropSettings::default();
         let mut grid = CopGrid::new(CopGridSettings::default());
         let mut crops = 0;
         // the CoP asked for on the expected line, 2 cm off, a long way behind along it
         let desired = Vector2::new(-0.05, 0.0);
         assert_eq!(
-            shift_line_to_rotation(
-                &settings,
-                &mut f,
-                &mut crops,
-                &sole(),
-                &rotation,
-                &desired,
-                &grid
-            ),
+            shift(&mut f, &mut crops, &rotation, desired, &grid),
             Some(CropDecision::Cropped)
         );
         assert_eq!(crops, 1);
@@ -116,15 +121,7 @@ mod tests {
             }
         }
         assert_eq!(
-            shift_line_to_rotation(
-                &settings,
-                &mut f,
-                &mut crops,
-                &sole(),
-                &rotation,
-                &desired,
-                &grid
-            ),
+            shift(&mut f, &mut crops, &rotation, desired, &grid),
             Some(CropDecision::CopWasThere)
         );
         assert_eq!(f, line_at(0.0));
@@ -136,41 +133,18 @@ mod tests {
             point: Vector2::new(0.1, 0.0),
             direction: Vector2::new(0.0, 1.0),
         };
-        let settings = CropSettings::default();
         let grid = CopGrid::new(CopGridSettings::default());
         let mut crops = 0;
         let desired = Vector2::new(0.0, 0.0);
         let mut f = line_at(0.0);
-        assert_eq!(
-            shift_line_to_rotation(
-                &settings,
-                &mut f,
-                &mut crops,
-                &sole(),
-                &across,
-                &desired,
-                &grid
-            ),
-            None
-        );
+        assert_eq!(shift(&mut f, &mut crops, &across, desired, &grid), None);
         assert_eq!(f, line_at(0.0));
         let mut full = sole();
         let along = LineOfRotation {
             point: Vector2::new(0.0, 0.02),
             direction: Vector2::new(1.0, 0.0),
         };
-        assert_eq!(
-            shift_line_to_rotation(
-                &settings,
-                &mut full,
-                &mut crops,
-                &sole(),
-                &along,
-                &desired,
-                &grid
-            ),
-            None
-        );
+        assert_eq!(shift(&mut full, &mut crops, &along, desired, &grid), None);
         assert_eq!(full, sole());
         assert_eq!(crops, 0);
     }

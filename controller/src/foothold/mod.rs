@@ -15,3 +15,15 @@ pub use estimator::{
     ExplorationPhase, FootMeasurement, FootholdEstimator, FootholdEstimatorSettings,
     FootholdUpdate, RotationDetectors,
 };
+
+/// The sole rectangle the foothold tests explore on (Atlas's contact box).
+#[cfg(test)]
+pub(crate) fn test_sole() -> crate::polygon::ConvexPolygon {
+    use nalgebra::Vector2;
+    crate::polygon::ConvexPolygon::hull(&[
+        Vector2::new(-0.0905, 0.0669),
+        Vector2::new(-0.0905, -0.0669),
+        Vector2::new(0.1725, 0.0669),
+        Vector2::new(0.1725, -0.0669),
+    ])
+}
