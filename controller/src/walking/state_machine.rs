@@ -92,7 +92,8 @@ pub struct WalkingSettings {
     pub max_settle_time: f64,
     /// Off a full stance the weight shift waits the same way while the ICP is farther
     /// than this from its reference [m]: a hard landing on `point` left the ICP 17 cm
-    /// beside the new stance foot as the other lifted.
+    /// beside the new stance foot as the other lifted, and the last step off `lines`
+    /// lifted with the ICP 5.5 cm inside the stance foot and fell after it.
     pub lift_off_icp_tolerance: f64,
     /// Shortest weight shift before a swing that steps up or down [s]. With 0.25 s the
     /// lateral shift was still saturating the stance ankle's roll at lift-off, and the
@@ -133,7 +134,7 @@ impl Default for WalkingSettings {
             step_height_transfer_time: 0.5,
             settle_tolerance: 0.01,
             max_settle_time: 0.5,
-            lift_off_icp_tolerance: 0.05,
+            lift_off_icp_tolerance: 0.03,
             restep_off_ankle: true,
             restep_offset: 0.01,
             restep_swing_height: 0.04,
@@ -1308,11 +1309,13 @@ mod tests {
             }
             panic!("the right foot never lifted off");
         };
+        // 2 cm off: past the line stance's settle tolerance, within a full stance's
+        let off = 0.5 * (settings.settle_tolerance + settings.lift_off_icp_tolerance);
         let on_track = start_swing(0.0);
-        let off_track = start_swing(0.05);
+        let off_track = start_swing(off);
         assert!(
             (off_track - on_track - settings.max_settle_time).abs() < 0.01,
-            "lift-off {on_track:.3} s on track, {off_track:.3} s 5 cm off"
+            "lift-off {on_track:.3} s on track, {off_track:.3} s {off} m off"
         );
     }
 }
