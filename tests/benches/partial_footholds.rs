@@ -5,7 +5,9 @@
 //!     cargo bench -p foothold-tests --bench partial_footholds -- --runs 4
 //!
 //! Options: `--runs N` sessions per row (default 4; `random-lines` uses seeds 1..=N),
-//! `--rows a,b` to run only some rows, `--parallel K` sessions at once (default 2).
+//! `--rows a,b` to run only some rows, `--parallel K` sessions at once (default 2),
+//! `--keep-logs` to keep a failed session's LCM log (its summary and figures stay in
+//! the temporary directory either way).
 //! Rows: the scenario families, and ablations on `lines`: `lines-no-lunging`,
 //! `lines-no-exploration`, and `lines-swing-0.4` to `lines-swing-1.0`: the swing time off
 //! a line stance (the planner's `--poor-stance-swing-time`; its default is 0.4 s, and
@@ -115,7 +117,7 @@ command = "{planner}"
     Ok(p)
 }
 
-fn run_one(row: &Row, run: usize, port: u16) -> Result<Outcome> {
+fn run_one(row: &Row, run: usize, port: u16, keep_logs: bool) -> Result<Outcome> {
     let dir = std::env::temp_dir().join(format!(
         "foothold-bench-{}-{}-{run}",
         std::process::id(),
@@ -176,6 +178,10 @@ fn run_one(row: &Row, run: usize, port: u16) -> Result<Outcome> {
     }
     if o.success {
         let _ = std::fs::remove_dir_all(&dir);
+    } else if !keep_logs {
+        // A failed session keeps its summary, plan and figures; its log (hundreds of MB
+        // for a long walk) only with --keep-logs, or a big table fills the disk.
+        let _ = std::fs::remove_file(run_dir.join("session.lcmlog"));
     }
     Ok(o)
 }
@@ -198,6 +204,7 @@ fn main() -> Result<()> {
     };
     let runs: usize = value("--runs").map_or(Ok(4), |v| v.parse())?;
     let parallel: usize = value("--parallel").map_or(Ok(2), |v| v.parse())?;
+    let keep_logs = args.iter().any(|a| a == "--keep-logs");
     let only: Option<Vec<String>> =
         value("--rows").map(|v| v.split(',').map(str::to_string).collect());
     let rows: Vec<&Row> = ROWS
@@ -230,7 +237,7 @@ fn main() -> Result<()> {
                 let Some(&(r, k)) = jobs.get(i) else { break };
                 bar.set_message(format!("{} #{k}", rows[r].name));
                 let port = 17900 + 10 * worker as u16 + (i % 10) as u16;
-                let o = run_one(rows[r], k, port);
+                let o = run_one(rows[r], k, port, keep_logs);
                 results.lock().unwrap()[r].push(o);
                 bar.inc(1);
             });
