@@ -314,23 +314,21 @@ fn distance_to_segment(p: [f64; 2], line: &[[f64; 2]]) -> f64 {
     (p[0] - a[0] - t * ab[0]).hypot(p[1] - a[1] - t * ab[1])
 }
 
-/// Must-show (c): `point`, the left foot on 2 x 2 cm posts, the right on a flat strip;
-/// operator steps, checked and snapped by the planner, alternate a post and a full
-/// foothold, the right foot coming beside the left each time. Six steps onto the posts'
-/// row: three on posts, three on the strip.
+/// Must-show (c): `point`, the left foot on 2 x 2 cm posts, the right on a flat strip:
+/// the planner's plan to the goal alternates posts and full footholds. Judged: at least
+/// three landings on posts with a full-foothold step between each (six steps), and the
+/// walk to the goal.
 #[test]
-#[ignore = "issue 7 (c) is not there yet: the walk falls after the second post (swing \
-            landings 3 to 4 cm short of the post); run it with --ignored"]
+#[ignore = "issue 7 (c) is not reliable yet: 6 of 10 runs of this test walked to the goal \
+            (the benchmark's `point` row 5 of 6); run it with --ignored"]
 fn walks_on_two_centimetre_posts_alternating_with_full_footholds() -> Result<()> {
-    let mut s = Session::start_with("point", 80.0, &[], true)?;
-    s.wait_standing(1.0)?;
-    let mut steps = vec![("left", 0.15, 0.125, 0.0), ("right", 0.35, -0.125, 0.0)];
-    for x in [0.6, 1.0, 1.4] {
-        steps.push(("left", x, 0.125, 0.0));
-        steps.push(("right", x, -0.125, 0.0));
-    }
-    let shown = plan_steps_and_commit(&s, "point", &steps)?;
-    let planned_points = shown.matches(" point ").count();
+    let (mut s, goal, plan) = walk_to_the_goal("point")?;
+    let planned_points = plan["plan"]["steps"]
+        .as_array()
+        .context("the saved plan has steps")?
+        .iter()
+        .filter(|st| st["expected_foothold"]["kind"] == foothold_t::KIND_POINT)
+        .count();
     ensure!(
         planned_points >= 3,
         "only {planned_points} point steps planned"
@@ -348,18 +346,36 @@ fn walks_on_two_centimetre_posts_alternating_with_full_footholds() -> Result<()>
             l.on_a_post()
         );
     }
-    let on_posts = landings
-        .iter()
-        .filter(|l| l.foot == 0 && l.on_a_post())
-        .count();
+    // landings on posts, a re-step onto the same post (within 10 cm) counted once
+    let mut posts: Vec<&Landing> = Vec::new();
+    for l in landings.iter().filter(|l| l.foot == 0 && l.on_a_post()) {
+        let same = |p: &&Landing| (p.position[0] - l.position[0]).abs() < 0.1;
+        if !posts.iter().any(same) {
+            posts.push(l);
+        }
+    }
+    let on_posts = posts.len();
+    // right-foot landings between the first post and the last
     let beside = landings
         .iter()
-        .filter(|l| l.foot == 1 && l.position[0] > 0.5)
+        .filter(|l| {
+            l.foot == 1
+                && posts.first().is_some_and(|p| l.time > p.time)
+                && posts.last().is_some_and(|p| l.time < p.time)
+        })
         .count();
     ensure!(on_posts >= 3, "only {on_posts} landings on posts");
     ensure!(
-        beside >= 3,
-        "only {beside} steps on the strip beside the posts"
+        beside + 1 >= on_posts,
+        "only {beside} full-foothold steps between {on_posts} posts"
+    );
+    let feet = s.true_feet()?;
+    let mid = (feet[0].translation.vector + feet[1].translation.vector) / 2.0;
+    ensure!(
+        (mid.x - goal.x).hypot(mid.y - goal.y) < 0.1,
+        "the walk ended at ({:.2}, {:.2}), not at the goal",
+        mid.x,
+        mid.y
     );
     let report = exploration_report(&statuses, &landings);
     eprintln!(
