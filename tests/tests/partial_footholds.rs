@@ -287,14 +287,7 @@ fn a_lateral_push_on_a_line_stance_is_recovered_by_lunging() -> Result<()> {
         "the desired CMP stayed within {:.1} cm of the stance line",
         outside_max * 1e2
     );
-    let feet = s.true_feet()?;
-    let mid = (feet[0].translation.vector + feet[1].translation.vector) / 2.0;
-    ensure!(
-        (mid.x - goal.x).hypot(mid.y - goal.y) < 0.1,
-        "the walk ended at ({:.2}, {:.2}), not at the goal",
-        mid.x,
-        mid.y
-    );
+    ensure_at_the_goal(&s, &goal)?;
     Ok(())
 }
 
@@ -369,14 +362,7 @@ fn walks_on_two_centimetre_posts_alternating_with_full_footholds() -> Result<()>
         beside + 1 >= on_posts,
         "only {beside} full-foothold steps between {on_posts} posts"
     );
-    let feet = s.true_feet()?;
-    let mid = (feet[0].translation.vector + feet[1].translation.vector) / 2.0;
-    ensure!(
-        (mid.x - goal.x).hypot(mid.y - goal.y) < 0.1,
-        "the walk ended at ({:.2}, {:.2}), not at the goal",
-        mid.x,
-        mid.y
-    );
+    ensure_at_the_goal(&s, &goal)?;
     let report = exploration_report(&statuses, &landings);
     eprintln!(
         "{on_posts} steps on posts, {beside} beside them; {} explorations, {:.2} s each at \
@@ -419,6 +405,19 @@ fn plan_steps_and_commit(
     s.operator(&["commit", plan_arg])?;
     let _ = std::fs::remove_dir_all(&dir);
     Ok(shown)
+}
+
+/// The true mid-feet within 10 cm of the goal.
+fn ensure_at_the_goal(s: &Session, goal: &scenario::Goal) -> Result<()> {
+    let feet = s.true_feet()?;
+    let mid = (feet[0].translation.vector + feet[1].translation.vector) / 2.0;
+    ensure!(
+        (mid.x - goal.x).hypot(mid.y - goal.y) < 0.1,
+        "the walk ended at ({:.2}, {:.2}), not at the goal",
+        mid.x,
+        mid.y
+    );
+    Ok(())
 }
 
 /// Start a session on the embedded scenario `name` with the planner, plan to its goal and
