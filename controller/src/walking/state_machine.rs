@@ -1279,6 +1279,58 @@ mod tests {
         assert!((b - rest).norm() < 0.01, "held at {b:?}, not near {rest:?}");
     }
 
+    /// The left foot lands on a line that exploration finds 2 cm to the right of its
+    /// ankle: the walk inserts a step of the same foot, 2 cm to the right, onto the same
+    /// line, and the later left step onto that edge moves with it; the right's does not.
+    #[test]
+    fn a_line_found_off_the_ankle_is_stepped_onto_again() {
+        let mut feet = standing_feet();
+        let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
+        let line = |y: f64| sole().chord(&Vector2::new(0.0, y), &Vector2::new(1.0, 0.0));
+        let on_line = |side, x, y| Footstep {
+            foothold: line(0.0),
+            foothold_kind: FootholdKind::Line,
+            explore: true,
+            ..step(side, x, y)
+        };
+        let plan = vec![
+            on_line(Side::Left, 0.2, 0.12),
+            on_line(Side::Right, 0.4, -0.12),
+            on_line(Side::Left, 0.6, 0.12),
+        ];
+        w.start_plan(plan, 0.0);
+        let (dt, mut t) = (1e-3, 0.0);
+        let mut swing_start = None;
+        let mut landed = false;
+        while t < 3.0 && w.steps().len() == 3 {
+            t += dt;
+            let out = w.step(t, &feet, None);
+            follow_swing(&mut feet, &out, &mut swing_start, t);
+            if out.touchdown.is_some() {
+                landed = true;
+                swing_start = None;
+                // exploration finds the edge 2 cm to the right of the ankle
+                w.set_foothold(Side::Left, line(-0.02), FootholdKind::Line);
+            }
+        }
+        assert!(landed, "the first step never landed");
+        let steps = w.steps();
+        assert_eq!(steps.len(), 4, "no step was inserted");
+        let restep = &steps[1];
+        assert_eq!(restep.side, Side::Left);
+        let moved = restep.sole_pose.translation.vector - w.planted()[0].translation.vector;
+        assert!(
+            (moved - Vector3::new(0.0, -0.02, 0.0)).norm() < 1e-9,
+            "moved {moved}"
+        );
+        assert!(restep.explore && restep.foothold_kind == FootholdKind::Line);
+        assert!(restep.foothold.vertices().iter().all(|v| v.y.abs() < 1e-9));
+        // the next left step onto the same edge moves with it; the right step does not
+        assert!((steps[3].sole_pose.translation.y - (0.12 - 0.02)).abs() < 1e-9);
+        assert!((steps[2].sole_pose.translation.y + 0.12).abs() < 1e-9);
+        assert_eq!(w.phase(), Phase::Transfer { step: 1 });
+    }
+
     /// Lifting a foot off a line stance waits, with the reference held still, until the
     /// ICP is within the settle tolerance, at most `max_settle_time`.
     #[test]
