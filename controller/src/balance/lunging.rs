@@ -25,8 +25,8 @@ pub struct LungingSettings {
     /// the ICP is this far from its reference [m], and until that lunge ends. Lunging
     /// there in the normal course of a step walked `lines` end to end in 7 of 18 runs,
     /// not lunging 8 of 12; a walk's ICP error there stays below 3.4 cm 99 % of the time.
-    /// After a 135 N, 0.1 s lateral push there, 4 of 4 runs walked on with it, 2 of 4
-    /// without.
+    /// After a 150 N, 0.1 s lateral push there, 4 of 4 runs walked on with it, none of
+    /// 4 without.
     pub hinge_push_icp_error: f64,
 }
 
