@@ -60,6 +60,38 @@ pub struct ControllerSettings {
     pub safety: SafetySettings,
 }
 
+impl ControllerSettings {
+    /// Every number in the settings is a gain, weight, time, length or force: finite and
+    /// not negative. The first one that is not, by its TOML path.
+    pub fn check(&self) -> Result<(), String> {
+        fn walk(path: &str, v: &toml::Value) -> Result<(), String> {
+            match v {
+                toml::Value::Float(x) if !(x.is_finite() && *x >= 0.0) => Err(format!(
+                    "`{path}` is {x}: it must be finite and not negative"
+                )),
+                toml::Value::Integer(i) if *i < 0 => {
+                    Err(format!("`{path}` is {i}: it must not be negative"))
+                }
+                toml::Value::Table(t) => t.iter().try_for_each(|(k, v)| {
+                    let sub = if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    };
+                    walk(&sub, v)
+                }),
+                toml::Value::Array(a) => a
+                    .iter()
+                    .enumerate()
+                    .try_for_each(|(i, v)| walk(&format!("{path}[{i}]"), v)),
+                _ => Ok(()),
+            }
+        }
+        let value = toml::Value::try_from(self).map_err(|e| format!("settings: {e}"))?;
+        walk("", &value)
+    }
+}
+
 impl Default for ControllerSettings {
     fn default() -> Self {
         Self {

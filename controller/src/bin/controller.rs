@@ -47,7 +47,12 @@ fn main() -> Result<()> {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("reading {}", path.display()))?;
-            toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?
+            let settings: ControllerSettings =
+                toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+            settings
+                .check()
+                .map_err(|why| anyhow::anyhow!("{}: {why}", path.display()))?;
+            settings
         }
         None => ControllerSettings::default(),
     };
