@@ -421,39 +421,22 @@ impl Walking {
     }
 
     /// Honour a stop, at a touchdown, by walking one square-up step instead of the rest
-    /// of the plan, its ICP reference starting where the old one is.
+    /// of the plan. Its ICP reference starts where the old one is: the plan is linear in
+    /// its first CMP point, which is moved (by at most `MAX_CONTINUITY_SHIFT`) to make it
+    /// so.
     fn begin_square_up(&mut self, step: Footstep, time: f64) {
-        let now = self.reference_now(time);
+        let icp_now = self.icp_plan.evaluate(self.plan_time(time)).icp;
+        let start_cmp = self.cmp_now(time);
         self.steps.clear();
         self.steps.push(step);
         self.squaring_up = true;
-        self.begin_transfer_from(now, 0, time);
-    }
-
-    /// The ICP reference and the CMP now.
-    fn reference_now(&self, time: f64) -> (Vector2<f64>, Vector2<f64>) {
-        (
-            self.icp_plan.evaluate(self.plan_time(time)).icp,
-            self.cmp_now(time),
-        )
-    }
-
-    /// `begin_transfer`, with the new ICP reference starting where the old one was
-    /// (`now`: its ICP and CMP): the plan is linear in its first CMP point, which is
-    /// moved (by at most `MAX_CONTINUITY_SHIFT`) to make it so.
-    fn begin_transfer_from(
-        &mut self,
-        (icp_now, start_cmp): (Vector2<f64>, Vector2<f64>),
-        step: usize,
-        time: f64,
-    ) {
-        self.begin_transfer(step, time);
+        self.begin_transfer(0, time);
         let base_icp = self.icp_plan.evaluate(0.0).icp;
-        let probe = self.plan_from(step, start_cmp + Vector2::new(1.0, 0.0));
+        let probe = self.plan_from(0, start_cmp + Vector2::new(1.0, 0.0));
         let gain = probe.evaluate(0.0).icp.x - base_icp.x;
         let gap = icp_now - base_icp;
         if gain > 1e-6 && gap.norm() / gain <= MAX_CONTINUITY_SHIFT {
-            self.icp_plan = self.plan_from(step, start_cmp + gap / gain);
+            self.icp_plan = self.plan_from(0, start_cmp + gap / gain);
         }
     }
 
@@ -862,7 +845,7 @@ impl Walking {
         };
         let next_foothold = match self.phase {
             Phase::Transfer { step } | Phase::Swing { step } | Phase::Explore { step } => {
-                foothold_world(&self.steps[step])
+                self.steps[step].foothold_world()
             }
             _ => ConvexPolygon::default(),
         };
@@ -878,15 +861,6 @@ impl Walking {
             plan_finished,
         }
     }
-}
-
-fn foothold_world(step: &Footstep) -> ConvexPolygon {
-    let mut pts = [Vector2::zeros(); MAX_VERTICES];
-    let v = step.foothold.vertices();
-    for (w, p) in pts.iter_mut().zip(v) {
-        *w = step.to_world_xy(p);
-    }
-    ConvexPolygon::hull(&pts[..v.len().min(MAX_VERTICES)])
 }
 
 /// A foot's planned CMP (world x, y): the centroid of its foothold, within the ankle
