@@ -166,13 +166,25 @@ fn judge_region(
         FootholdKind::Partial => {
             let q = (region.area / sole.contact_area()).clamp(0.0, 1.0);
             let off = dist(polygon::centroid(&region.polygon_sole), c);
-            let rej = (region.area < params.min_foothold_area).then(|| {
-                format!(
+            let rej = if region.area < params.min_foothold_area {
+                Some(format!(
                     "partial foothold of {:.1} cm^2 is below min_foothold_area {:.1} cm^2",
                     region.area * 1e4,
                     params.min_foothold_area * 1e4
-                )
-            });
+                ))
+            } else if !polygon::contains(
+                &region.polygon_sole,
+                [0.0, 0.0],
+                -params.min_partial_ankle_margin,
+            ) {
+                Some(format!(
+                    "partial foothold has the ankle less than min_partial_ankle_margin {:.1} cm \
+                     inside it",
+                    params.min_partial_ankle_margin * 100.0
+                ))
+            } else {
+                None
+            };
             (0.2 + 0.8 * q, off, rej)
         }
         FootholdKind::Line => {

@@ -56,6 +56,10 @@ pub struct PlannerParameters {
     /// once the sole has slid to centre it [m]: with this model's ankle roll (45 N m) a
     /// foot carrying the weight 2.5 cm beside a line rolled off it at the next lift-off.
     pub max_hinge_ankle_offset: f64,
+    /// How far inside a partial foothold the ankle (the sole origin) must be [m]: on a
+    /// platform's rim with the heel alone on it (the ankle 4 cm past the rim, then at the
+    /// rim) the ICP reached the support's edge as the other foot lifted (`random-lines`).
+    pub min_partial_ankle_margin: f64,
     /// The two footholds of a double support, together, must span this
     /// area [m^2] and this width [m] so the robot can regain balance.
     pub min_double_support_area: f64,
@@ -105,6 +109,7 @@ impl Default for PlannerParameters {
             min_line_length: 0.08,
             allow_points: true,
             max_hinge_ankle_offset: 0.01,
+            min_partial_ankle_margin: 0.02,
             min_double_support_area: 0.015,
             min_double_support_width: 0.08,
             heuristic_weight: 3.0,
@@ -156,8 +161,9 @@ impl PlannerParameters {
                 return bad(name, format!("must be positive and finite, got {v}"));
             }
         }
-        let non_negative: [(&'static str, f64); 9] = [
+        let non_negative: [(&'static str, f64); 10] = [
             ("max_step_back", self.max_step_back),
+            ("min_partial_ankle_margin", self.min_partial_ankle_margin),
             ("min_double_support_area", self.min_double_support_area),
             ("min_double_support_width", self.min_double_support_width),
             ("cost_per_step", self.cost_per_step),

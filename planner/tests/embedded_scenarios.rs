@@ -217,6 +217,15 @@ fn check_step_against_truth(
                 "{name} step {i}: {:?} centroid {c:?} vs {cs:?} (hull), {cu:?} (union)",
                 f.kind
             );
+            // The ankle stands on the sampled support, not beside a rim (2 cm, less the
+            // 1 mm grid).
+            if f.kind == FootholdKind::Partial {
+                let hull = polygon::convex_hull(&samples);
+                assert!(
+                    polygon::contains(&hull, [0.0, 0.0], -0.019),
+                    "{name} step {i}: the ankle is within 2 cm of the partial foothold's rim"
+                );
+            }
         }
         FootholdKind::Unknown => {}
         FootholdKind::Empty => panic!("{name} step {i}: empty foothold in a plan"),

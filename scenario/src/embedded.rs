@@ -173,7 +173,10 @@ pub fn random_lines(seed: u64) -> Result<ScenarioBuilder, ScenarioError> {
     let per_side = 4;
     let spacing = 0.5;
     let x_in = 0.35;
-    let x_out = x_in + 0.25 + spacing * per_side as f64;
+    // The rows start 0.1 m apart and the pit ends 0.3 m past the last stone's centre,
+    // so the first and last steps are no longer than those between stones.
+    let (x_left, x_right) = (x_in + 0.25, x_in + 0.35);
+    let x_out = x_right + spacing * (per_side - 1) as f64 + 0.3;
     let mut b = pit(Scenario::builder("random-lines"), x_in, x_out)
         .description("Randomly yawed line stones (45 deg cinder blocks) over a pit.")
         .seed(seed)
@@ -181,7 +184,7 @@ pub fn random_lines(seed: u64) -> Result<ScenarioBuilder, ScenarioError> {
         .expected_steps(12)
         .time_limit(90.0);
     for i in 0..per_side {
-        for (side, sign, x_first) in [("left", 1.0, x_in + 0.25), ("right", -1.0, x_in + 0.5)] {
+        for (side, sign, x_first) in [("left", 1.0, x_left), ("right", -1.0, x_right)] {
             let x = x_first + spacing * i as f64 + rng.uniform(-0.03, 0.03);
             let y = sign * 0.5 * LINE_ROW_SPACING + rng.uniform(-0.03, 0.03);
             let z = LINE_EDGE_HEIGHT + rng.uniform(-0.02, 0.02);
