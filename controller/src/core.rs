@@ -590,8 +590,12 @@ impl ControllerCore {
                 cop_desired[side] = None;
             }
         }
+        // So is a foot cut at a line of rotation this support phase: its CoP is at the new
+        // edge (paper §IV: foot flat near a foothold edge), and unheld it rolled on about it
+        // (40° onto a block's face on `lines-unknown`).
+        let cut = [0, 1].map(|side| out.in_contact[side] && self.footholds[side].crops() > 0);
         let foot_flat = [0, 1].map(|side| {
-            on_hinge[side].then(|| {
+            (on_hinge[side] || cut[side]).then(|| {
                 UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_of(&walking.planted()[side]))
             })
         });

@@ -7,6 +7,7 @@ use super::cop_grid::{CopGrid, CopGridSettings};
 use super::crop::{crop_at_line, CropDecision, CropSettings};
 use super::explore::{Exploration, ExplorationSettings};
 use super::line_fit::{fit_line, LineFit};
+use super::line_from_rocking::line_from_rocking;
 use super::line_of_rotation::LineOfRotation;
 use super::line_shift::shift_line_to_rotation;
 use super::rotation_geometric::{GeometricDetectorSettings, GeometricRotationDetector};
@@ -95,6 +96,8 @@ pub struct FootholdEstimator {
     kind: FootholdKind,
     grid: CopGrid,
     crops: u32,
+    /// The line of this support phase's last crop, the kept side on its left.
+    last_crop: Option<LineOfRotation>,
     velocity: VelocityRotationDetector,
     geometric: GeometricRotationDetector,
     exploration: Option<Exploration>,
@@ -114,6 +117,7 @@ impl FootholdEstimator {
             kind: FootholdKind::Full,
             grid: CopGrid::new(settings.grid),
             crops: 0,
+            last_crop: None,
             velocity: VelocityRotationDetector::new(settings.velocity),
             geometric: GeometricRotationDetector::new(settings.geometric),
             exploration: None,
@@ -141,6 +145,7 @@ impl FootholdEstimator {
         self.kind = kind;
         self.grid.reset();
         self.crops = 0;
+        self.last_crop = None;
         self.velocity.reset();
         self.history_len = 0;
         self.history_head = 0;
@@ -278,30 +283,7 @@ impl FootholdEstimator {
         };
         let line: Option<LineOfRotation> = by_velocity.or(by_geometry);
         if let Some(line) = line {
-            // A line the foot rolls beside moves there; anything else is cut.
-            let d = match self.kind {
-                FootholdKind::Line => shift_line_to_rotation(
-                    &self.settings.crop,
-                    &mut self.foothold,
-                    &mut self.crops,
-                    &self.full_sole,
-                    &line,
-                    cop_desired,
-                    &self.grid,
-                ),
-                _ => None,
-            }
-            .unwrap_or_else(|| {
-                crop_at_line(
-                    &self.settings.crop,
-                    &mut self.foothold,
-                    &mut self.crops,
-                    &line,
-                    cop_desired,
-                    &m.cop_sole,
-                    &self.grid,
-                )
-            });
+            let d = self.judge_rotation(&line, by_velocity.is_some(), cop_desired, &m.cop_sole);
             update.last_decision = Some(d);
             if d == CropDecision::Cropped {
                 update.cropped = true;
@@ -321,6 +303,68 @@ impl FootholdEstimator {
         }
         update.phase = self.phase(time);
         update
+    }
+
+    /// What a detected line of rotation does to the foothold: a line the foot rolls beside
+    /// moves there; a foot rolling back about the line it was cut at rests on that line
+    /// alone (told by the sense of the angular velocity, so `along_omega` lines only);
+    /// anything else is cut.
+    fn judge_rotation(
+        &mut self,
+        line: &LineOfRotation,
+        along_omega: bool,
+        cop_desired: &Vector2<f64>,
+        cop_measured: &Vector2<f64>,
+    ) -> CropDecision {
+        let settings = &self.settings.crop;
+        if self.kind == FootholdKind::Line {
+            let shifted = shift_line_to_rotation(
+                settings,
+                &mut self.foothold,
+                &mut self.crops,
+                &self.full_sole,
+                line,
+                cop_desired,
+                &self.grid,
+            );
+            if let Some(d) = shifted {
+                return d;
+            }
+        }
+        if let (false, true, Some(last)) = (self.kind.is_hinge(), along_omega, self.last_crop) {
+            let rocked = line_from_rocking(
+                settings,
+                &mut self.foothold,
+                &mut self.crops,
+                &self.full_sole,
+                &last,
+                line,
+            );
+            if let Some(d) = rocked {
+                if d == CropDecision::Cropped {
+                    self.kind = FootholdKind::Line;
+                }
+                return d;
+            }
+        }
+        let d = crop_at_line(
+            settings,
+            &mut self.foothold,
+            &mut self.crops,
+            line,
+            cop_desired,
+            cop_measured,
+            &self.grid,
+        );
+        if d == CropDecision::Cropped {
+            // as crop_at_line cut: the desired CoP's side went
+            self.last_crop = Some(if line.side(cop_desired) > 0.0 {
+                line.reversed()
+            } else {
+                *line
+            });
+        }
+        d
     }
 
     /// On an expected line, replace the foothold by the fitted line's chord of the sole;
@@ -465,6 +509,53 @@ mod tests {
         let (t, _) = explore_on_ridge(&mut est, 0.01);
         assert_eq!(est.kind(), FootholdKind::Line);
         assert_fitted_to_ridge(&est, t, 0.01);
+    }
+
+    /// Nothing expected, a ridge at y = 1 cm, and a CoP that wanders 6 mm across it (so its
+    /// history is no line): the foot is cut at the ridge once, rolls back about it, and is
+    /// then on the line, well before exploration ends.
+    #[test]
+    fn a_foot_rocking_on_an_unknown_ridge_is_on_a_line() {
+        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
+        est.touchdown(0.0, None, true);
+        let ridge_y = 0.01;
+        let dt = 1e-3;
+        let mut cop_desired: Vector2<f64> = Vector2::zeros();
+        let mut t = 0.0;
+        let mut line_at = None;
+        while t < 12.0 && est.phase(t) != ExplorationPhase::Done {
+            t += dt;
+            let wander = 0.006 * (t * 7.0).sin();
+            let cop = Vector2::new(cop_desired.x.clamp(-0.09, 0.17), ridge_y + wander);
+            let off = cop_desired.y - ridge_y;
+            let roll = if off.abs() > 0.004 {
+                -off.signum()
+            } else {
+                0.0
+            };
+            let m = FootMeasurement {
+                cop_sole: cop,
+                fz: 800.0,
+                omega_world: Vector3::new(roll, 0.0, 0.0),
+                sole_orientation: UnitQuaternion::identity(),
+                ground_normal_world: Vector3::z(),
+            };
+            if let Some(c) = est.update(t, dt, &m, &cop_desired).cop_desired {
+                cop_desired = c;
+            }
+            if line_at.is_none() && est.kind() == FootholdKind::Line {
+                line_at = Some(t);
+                let v = est.foothold().vertices();
+                assert_eq!(v.len(), 2);
+                assert!(v.iter().all(|p| (p.y - ridge_y).abs() < 0.005), "{v:?}");
+            }
+        }
+        let line_at = line_at.expect("the rocking foot was found on a line");
+        assert!(
+            line_at < t - 0.3,
+            "on a line at {line_at} s, exploration ended at {t} s"
+        );
+        assert_eq!(est.crops(), 2);
     }
 
     /// Nothing expected, flat ground: the CoP reaches every corner, nothing is cut and
