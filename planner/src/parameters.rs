@@ -56,9 +56,11 @@ pub struct PlannerParameters {
     /// once the sole has slid to centre it [m]: with this model's ankle roll (45 N m) a
     /// foot carrying the weight 2.5 cm beside a line rolled off it at the next lift-off.
     pub max_hinge_ankle_offset: f64,
-    /// How far inside a partial foothold the ankle (the sole origin) must be [m]: on a
-    /// platform's rim with the heel alone on it (the ankle 4 cm past the rim, then at the
-    /// rim) the ICP reached the support's edge as the other foot lifted (`random-lines`).
+    /// How far inside a partial foothold the ankle (the sole origin) must be [m]: with the
+    /// heel alone on a platform's rim (the ankle 4 cm past it) the ICP reached the
+    /// support's edge as the other foot lifted (`random-lines`). 2 cm made the plan onto
+    /// `point` skip a post and turn every foot 0.2 rad to stay within reach (3 of 6 runs
+    /// walked it, against 4 of 6 with 0).
     pub min_partial_ankle_margin: f64,
     /// The two footholds of a double support, together, must span this
     /// area [m^2] and this width [m] so the robot can regain balance.
@@ -109,7 +111,7 @@ impl Default for PlannerParameters {
             min_line_length: 0.08,
             allow_points: true,
             max_hinge_ankle_offset: 0.01,
-            min_partial_ankle_margin: 0.02,
+            min_partial_ankle_margin: 0.0,
             min_double_support_area: 0.015,
             min_double_support_width: 0.08,
             heuristic_weight: 3.0,
