@@ -593,7 +593,11 @@ impl ControllerCore {
         // So is a foot cut at a line of rotation this support phase: its CoP is at the new
         // edge (paper §IV: foot flat near a foothold edge), and unheld it rolled on about it
         // (40° onto a block's face on `lines-unknown`).
-        let cut = [0, 1].map(|side| out.in_contact[side] && self.footholds[side].crops() > 0);
+        let cut = [0, 1].map(|side| {
+            let f = &self.footholds[side];
+            out.in_contact[side]
+                && (f.crops() > 0 || f.is_exploring() && f.kind() == FootholdKind::Unknown)
+        });
         let foot_flat = [0, 1].map(|side| {
             (on_hinge[side] || cut[side]).then(|| {
                 UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_of(&walking.planted()[side]))
