@@ -592,14 +592,15 @@ impl ControllerCore {
         }
         // So is a foot cut at a line of rotation this support phase: its CoP is at the new
         // edge (paper §IV: foot flat near a foothold edge), and unheld it rolled on about it
-        // (40° onto a block's face on `lines-unknown`).
-        let cut = [0, 1].map(|side| {
+        // (40° onto a block's face on `lines-unknown`). And so is a foot still exploring a
+        // foothold nobody knew: it may be on an edge (it rolled 23° before the first crop).
+        let unsure = [0, 1].map(|side| {
             let f = &self.footholds[side];
             out.in_contact[side]
                 && (f.crops() > 0 || f.is_exploring() && f.kind() == FootholdKind::Unknown)
         });
         let foot_flat = [0, 1].map(|side| {
-            (on_hinge[side] || cut[side]).then(|| {
+            (on_hinge[side] || unsure[side]).then(|| {
                 UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_of(&walking.planted()[side]))
             })
         });
