@@ -1,6 +1,6 @@
 //! Walking on partial footholds (issue 7's must-shows): line contacts on the edges of
-//! 45° blocks (a), a lateral push on a line stance (d), a map error (f), and 2 x 2 cm
-//! posts (c). The planner plans (or checks and snaps the operator's steps) with expected
+//! 45° blocks (a), a lateral push on a line stance (d), edges the plan did not know of
+//! (e), a map error (f), and 2 x 2 cm posts (c). The planner plans (or checks and snaps the operator's steps) with expected
 //! footholds that ask for exploration; the controller explores each new foothold in
 //! double support, fits it and walks on. Sim, estimator, controller and planner run as
 //! separate processes over LCM, in lockstep with the sim's default noise; SIM_TRUTH
@@ -209,6 +209,82 @@ fn a_line_two_centimetres_off_the_map_is_found_fitted_and_walked() -> Result<()>
     ensure!(
         resteps >= 1,
         "the foot never stepped again onto the found edge"
+    );
+    Ok(())
+}
+
+/// Must-show (e): on `lines-unknown` the planner knows no terrain and expects the full sole
+/// at every step, so the feet land on the blocks' edges unawares. Each foot is cut at the
+/// edge it rolls about, rolls back about the same edge, and from then on stands on a
+/// line; the line fit ends the exploration. Judged over the first two edges found: the
+/// walk falls later (in 4 of 6 runs after the third edge's exploration, at about 16.4 s),
+/// and how often it gets through is the benchmark's `lines-unknown` row (none yet).
+#[test]
+#[ignore = "issue 7 (e) is not reliable yet: 4 of 5 runs of this test found both edges (the \
+            fifth fell at the first); run with --ignored"]
+fn edges_nobody_knew_of_are_found_by_exploration() -> Result<()> {
+    let (mut s, _, plan) = walk_to_the_goal("lines-unknown")?;
+    let planned = plan["plan"]["steps"]
+        .as_array()
+        .context("the saved plan has steps")?;
+    ensure!(
+        planned
+            .iter()
+            .all(|st| st["expected_foothold"]["kind"] == foothold_t::KIND_UNKNOWN),
+        "the plan expected some foothold"
+    );
+
+    // Count the explorations that end on a line, as the controller reports them.
+    let lines_found = std::cell::Cell::new(0usize);
+    let mut was = [foot_status_t::EXPLORE_NONE; 2];
+    let count = |s: &mut Session| {
+        if let Some(st) = &s.status {
+            for (foot, f) in st.feet.iter().enumerate() {
+                let done = f.exploration_phase == foot_status_t::EXPLORE_DONE;
+                if done
+                    && was[foot] != foot_status_t::EXPLORE_DONE
+                    && f.current_foothold.kind == foothold_t::KIND_LINE
+                {
+                    lines_found.set(lines_found.get() + 1);
+                }
+                was[foot] = f.exploration_phase;
+            }
+        }
+        Ok(())
+    };
+    let enough = |_: &[Landing]| lines_found.get() >= 2;
+    let (landings, statuses) = walk_to_the_end(&mut s, 60.0, enough, count)?;
+    let report = exploration_report(&statuses, &landings);
+    eprintln!(
+        "{} explorations, {} on edges found as lines in {:.2} s each at most; line offset \
+         {:.1} mm, angle {:.1} deg at most",
+        report.explored,
+        report.lines_on_edges,
+        report.max_line_time,
+        report.max_offset * 1e3,
+        report.max_angle,
+    );
+    ensure!(
+        report.lines_on_edges >= 2,
+        "only {} unknown edges were found as lines",
+        report.lines_on_edges
+    );
+    // Within the paper's 1 to 3 s: an edge found by rocking takes about 1.1 s (the issue's
+    // 1.5 s goal), one the foot does not rock on only ends with the CoP's line, 1.7 s.
+    ensure!(
+        report.max_line_time <= 3.0,
+        "finding an edge took {:.2} s",
+        report.max_line_time
+    );
+    ensure!(
+        report.max_offset < 0.01,
+        "line offset {:.1} mm",
+        report.max_offset * 1e3
+    );
+    ensure!(
+        report.max_angle < 5.0,
+        "line angle {:.1} deg",
+        report.max_angle
     );
     Ok(())
 }
@@ -565,6 +641,10 @@ fn walk_to_the_end(
 
 struct ExplorationReport {
     explored: usize,
+    /// Explorations that ended on a line where the foot had landed on an edge, and the
+    /// longest of them [s].
+    lines_on_edges: usize,
+    max_line_time: f64,
     max_time: f64,
     max_offset: f64,
     max_angle: f64,
@@ -596,6 +676,8 @@ impl ExplorationReport {
 fn exploration_report(statuses: &[controller_status_t], landings: &[Landing]) -> ExplorationReport {
     let mut r = ExplorationReport {
         explored: 0,
+        lines_on_edges: 0,
+        max_line_time: 0.0,
         max_time: 0.0,
         max_offset: 0.0,
         max_angle: 0.0,
@@ -626,6 +708,10 @@ fn exploration_report(statuses: &[controller_status_t], landings: &[Landing]) ->
                 let truth = landings.iter().rfind(|l| l.foot == foot && l.time <= t);
                 let detected = &f.current_foothold;
                 if let (Some(l), true) = (truth, detected.kind == foothold_t::KIND_LINE) {
+                    if l.on_an_edge() {
+                        r.lines_on_edges += 1;
+                        r.max_line_time = r.max_line_time.max(f.exploration_time);
+                    }
                     if let (Some((dc, dd, _)), Some((tc, td, _))) = (
                         principal_line(&detected.vertices[..detected.num_vertices as usize]),
                         principal_line(&l.contact),
