@@ -166,11 +166,11 @@ impl SplitMix64 {
     }
 }
 
-/// Randomly yawed line stones over a pit: alternating left and right, one
-/// stone per step, each yawed up to ±0.4 rad and jittered a little.
+/// Randomly yawed line stones over a pit: ten, alternating left and right (issue 7's
+/// must-show (b)), each yawed up to ±0.4 rad and jittered a little.
 pub fn random_lines(seed: u64) -> Result<ScenarioBuilder, ScenarioError> {
     let mut rng = SplitMix64::new(seed);
-    let per_side = 4;
+    let per_side = 5;
     let spacing = 0.5;
     let x_in = 0.35;
     // The rows start 0.1 m apart and the pit ends 0.3 m past the last stone's centre,
@@ -181,8 +181,8 @@ pub fn random_lines(seed: u64) -> Result<ScenarioBuilder, ScenarioError> {
         .description("Randomly yawed line stones (45 deg cinder blocks) over a pit.")
         .seed(seed)
         .goal(x_out + 0.45, 0.0, 0.0)
-        .expected_steps(12)
-        .time_limit(90.0);
+        .expected_steps(14)
+        .time_limit(110.0);
     for i in 0..per_side {
         for (side, sign, x_first) in [("left", 1.0, x_left), ("right", -1.0, x_right)] {
             let x = x_first + spacing * i as f64 + rng.uniform(-0.03, 0.03);
