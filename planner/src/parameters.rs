@@ -68,8 +68,9 @@ pub struct PlannerParameters {
     pub min_double_support_width: f64,
     /// Weighted A*: f = g + w h.
     pub heuristic_weight: f64,
-    /// Wall-clock limit for one request [s]. Randomly yawed line stones take up to 1.6 s
-    /// (seeds 1 to 12 of `random-lines`; 5 of them ran out of 0.5 s).
+    /// Wall-clock limit for one request [s]. Ten randomly yawed line stones take up to
+    /// 2.9 s on an idle core (seeds 1 to 16 of `random-lines`); with 3 s, one of six
+    /// benchmark sessions ran out beside another session.
     pub time_budget: f64,
     pub max_steps: usize,
     /// Lattice resolution of step positions [m] and yaws [rad].
@@ -115,7 +116,7 @@ impl Default for PlannerParameters {
             min_double_support_area: 0.015,
             min_double_support_width: 0.08,
             heuristic_weight: 3.0,
-            time_budget: 3.0,
+            time_budget: 6.0,
             max_steps: 60,
             position_resolution: 0.05,
             yaw_resolution: 0.2,
