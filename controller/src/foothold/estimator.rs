@@ -412,6 +412,15 @@ mod tests {
         est: &mut FootholdEstimator,
         plant: impl Fn(f64, &Vector2<f64>) -> (Vector2<f64>, f64),
     ) -> (f64, Option<f64>) {
+        explore_watching(est, plant, |_, _| {})
+    }
+
+    /// `explore_with`, showing `watch` the estimator after every tick.
+    fn explore_watching(
+        est: &mut FootholdEstimator,
+        plant: impl Fn(f64, &Vector2<f64>) -> (Vector2<f64>, f64),
+        mut watch: impl FnMut(f64, &FootholdEstimator),
+    ) -> (f64, Option<f64>) {
         let dt = 1e-3;
         let mut cop_desired: Vector2<f64> = Vector2::zeros();
         let mut t = 0.0;
@@ -433,6 +442,7 @@ mod tests {
             if let Some(c) = u.cop_desired {
                 cop_desired = c;
             }
+            watch(t, est);
         }
         (t, first_change)
     }
@@ -519,12 +529,8 @@ mod tests {
         let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
         est.touchdown(0.0, None, true);
         let ridge_y = 0.01;
-        let dt = 1e-3;
-        let mut cop_desired: Vector2<f64> = Vector2::zeros();
-        let mut t = 0.0;
         let mut line_at = None;
-        while t < 12.0 && est.phase(t) != ExplorationPhase::Done {
-            t += dt;
+        let plant = |t: f64, cop_desired: &Vector2<f64>| {
             let wander = 0.006 * (t * 7.0).sin();
             let cop = Vector2::new(cop_desired.x.clamp(-0.09, 0.17), ridge_y + wander);
             let off = cop_desired.y - ridge_y;
@@ -533,23 +539,16 @@ mod tests {
             } else {
                 0.0
             };
-            let m = FootMeasurement {
-                cop_sole: cop,
-                fz: 800.0,
-                omega_world: Vector3::new(roll, 0.0, 0.0),
-                sole_orientation: UnitQuaternion::identity(),
-                ground_normal_world: Vector3::z(),
-            };
-            if let Some(c) = est.update(t, dt, &m, &cop_desired).cop_desired {
-                cop_desired = c;
-            }
+            (cop, roll)
+        };
+        let (t, _) = explore_watching(&mut est, plant, |t, est| {
             if line_at.is_none() && est.kind() == FootholdKind::Line {
                 line_at = Some(t);
                 let v = est.foothold().vertices();
                 assert_eq!(v.len(), 2);
                 assert!(v.iter().all(|p| (p.y - ridge_y).abs() < 0.005), "{v:?}");
             }
-        }
+        });
         let line_at = line_at.expect("the rocking foot was found on a line");
         assert!(
             line_at < t - 0.3,
