@@ -108,6 +108,12 @@ pub struct WalkingSettings {
     pub restep_offset: f64,
     /// How high the foot lifts for such a step [m].
     pub restep_swing_height: f64,
+    /// A swing off a stance the plan did not know to be a line or point (an unknown
+    /// foothold found to be one) takes at most this long [s], as the planner's swings
+    /// off a known one do (its `fast_swing_time`): single support on a line is held
+    /// only by the next step. With the plan's 0.6 s, `lines-unknown` fell within six
+    /// steps in 6 of 6 runs.
+    pub found_hinge_swing_time: f64,
 }
 
 impl Default for WalkingSettings {
@@ -138,6 +144,7 @@ impl Default for WalkingSettings {
             restep_off_ankle: true,
             restep_offset: 0.01,
             restep_swing_height: 0.04,
+            found_hinge_swing_time: 0.4,
         }
     }
 }
@@ -473,6 +480,16 @@ impl Walking {
     }
 
     fn begin_transfer(&mut self, step: usize, time: f64) {
+        let stance = self.steps[step].side.other();
+        let planned = self.steps[..step]
+            .iter()
+            .rev()
+            .find(|s| s.side == stance)
+            .map_or(FootholdKind::Full, |s| s.foothold_kind);
+        if self.foothold_kinds[stance.index()].is_hinge() && !planned.is_hinge() {
+            let s = &mut self.steps[step];
+            s.swing_time = s.swing_time.min(self.settings.found_hinge_swing_time);
+        }
         let start_cmp = self.cmp_now(time);
         self.phase = Phase::Transfer { step };
         self.phase_start = time;
