@@ -216,12 +216,11 @@ fn a_line_two_centimetres_off_the_map_is_found_fitted_and_walked() -> Result<()>
 /// Must-show (e): on `lines-unknown` the planner knows no terrain and expects the full sole
 /// at every step, so the feet land on the blocks' edges unawares. Each foot is cut at the
 /// edge it rolls about, rolls back about the same edge, and from then on stands on a
-/// line; the line fit ends the exploration. Judged over the first two edges found: the
-/// walk falls later (in 4 of 6 runs after the third edge's exploration, at about 16.4 s),
-/// and how often it gets through is the benchmark's `lines-unknown` row (none yet).
+/// line; the line fit ends the exploration. Judged over the first two edges found (15 of
+/// 15 runs, 9 of them beside two other sessions; 4 of 5 before swings off a found line
+/// were made fast): the walk falls later, after 5 to 13 of its 18 steps, and how often
+/// it gets through is the benchmark's `lines-unknown` row (none yet).
 #[test]
-#[ignore = "issue 7 (e) is not reliable yet: 4 of 5 runs of this test found both edges (the \
-            fifth fell at the first); run with --ignored"]
 fn edges_nobody_knew_of_are_found_by_exploration() -> Result<()> {
     let (mut s, _, plan) = walk_to_the_goal("lines-unknown")?;
     let planned = plan["plan"]["steps"]
