@@ -1322,6 +1322,50 @@ mod tests {
         assert_eq!(w.phase(), Phase::Transfer { step: 1 });
     }
 
+    /// A stance found to be a line where the plan expected the full sole swings the next
+    /// foot in `found_hinge_swing_time`; one the plan knew to be a line keeps the plan's
+    /// swing time (the planner timed it), and so does a full stance.
+    #[test]
+    fn a_swing_off_a_line_the_plan_did_not_know_of_is_fast() {
+        let line = sole().chord(&Vector2::zeros(), &Vector2::new(1.0, 0.0));
+        let next_swing_time = |planned: FootholdKind, found: FootholdKind| {
+            let mut feet = standing_feet();
+            let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
+            // explored, as the controller finds what a foothold is while exploring it
+            let first = Footstep {
+                foothold_kind: planned,
+                explore: true,
+                ..step(Side::Left, 0.2, 0.12)
+            };
+            w.start_plan(vec![first, step(Side::Right, 0.4, -0.12)], 0.0);
+            let (dt, mut t) = (1e-3, 0.0);
+            let mut swing_start = None;
+            while t < 3.0 && w.phase() != (Phase::Transfer { step: 1 }) {
+                t += dt;
+                let out = w.step(t, &feet, None);
+                follow_swing(&mut feet, &out, &mut swing_start, t);
+                if out.touchdown.is_some() {
+                    swing_start = None;
+                    let hold = if found == FootholdKind::Line {
+                        line
+                    } else {
+                        sole()
+                    };
+                    w.set_foothold(Side::Left, hold, found);
+                }
+            }
+            assert_eq!(w.phase(), Phase::Transfer { step: 1 });
+            w.steps()[1].swing_time
+        };
+        let fast = WalkingSettings::default().found_hinge_swing_time;
+        let found_line = next_swing_time(FootholdKind::Full, FootholdKind::Line);
+        assert!((found_line - fast).abs() < 1e-12, "{found_line}");
+        let known_line = next_swing_time(FootholdKind::Line, FootholdKind::Line);
+        assert!((known_line - 0.6).abs() < 1e-12, "{known_line}");
+        let full = next_swing_time(FootholdKind::Full, FootholdKind::Full);
+        assert!((full - 0.6).abs() < 1e-12, "{full}");
+    }
+
     /// Lifting a foot off a line stance waits, with the reference held still, until the
     /// ICP is within the settle tolerance, at most `max_settle_time`.
     #[test]
