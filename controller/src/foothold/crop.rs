@@ -70,11 +70,7 @@ pub fn crop_at_line(
         return CropDecision::BudgetSpent;
     }
     // Orient the line so the side to cut (where the desired CoP is) is its right.
-    let line = if line.side(cop_desired) > 0.0 {
-        line.reversed()
-    } else {
-        *line
-    };
+    let line = line.with_on_right(cop_desired);
     if -line.side(cop_desired) < settings.min_desired_cop_distance {
         return CropDecision::DesiredCopNotPast;
     }

@@ -357,12 +357,8 @@ impl FootholdEstimator {
             &self.grid,
         );
         if d == CropDecision::Cropped {
-            // as crop_at_line cut: the desired CoP's side went
-            self.last_crop = Some(if line.side(cop_desired) > 0.0 {
-                line.reversed()
-            } else {
-                *line
-            });
+            // oriented as crop_at_line cut: the desired CoP's side went
+            self.last_crop = Some(line.with_on_right(cop_desired));
         }
         d
     }

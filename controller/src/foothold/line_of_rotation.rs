@@ -28,4 +28,13 @@ impl LineOfRotation {
             direction: -self.direction,
         }
     }
+
+    /// The same line, directed so that `p` lies on its right (the side a crop cuts).
+    pub fn with_on_right(&self, p: &Vector2<f64>) -> Self {
+        if self.side(p) > 0.0 {
+            self.reversed()
+        } else {
+            *self
+        }
+    }
 }

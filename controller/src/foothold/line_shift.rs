@@ -34,11 +34,7 @@ pub fn shift_line_to_rotation(
         return Some(CropDecision::BudgetSpent);
     }
     // Orient the line so the side left behind (where the desired CoP is) is its right.
-    let line = if rotation.side(cop_desired) > 0.0 {
-        rotation.reversed()
-    } else {
-        *rotation
-    };
+    let line = rotation.with_on_right(cop_desired);
     if -line.side(cop_desired) < settings.min_desired_cop_distance {
         return Some(CropDecision::DesiredCopNotPast);
     }
