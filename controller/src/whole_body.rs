@@ -164,6 +164,9 @@ pub struct WholeBodyOutput {
     /// The CMP the QP's forces realise: the point where the resultant force line
     /// crosses the ground plane at the CoP height (world x, y).
     pub cmp_qp: Vector2<f64>,
+    /// The swing foot's linear acceleration the QP chose (world), against what its
+    /// task asked for: how much of the swing the balance objectives took.
+    pub swing_acceleration: Option<(Vector3<f64>, Vector3<f64>)>,
     pub qp_iterations: u32,
     pub qp_solve_us: f64,
     /// |floating-base rows of τ|: ≈ 0 when forces and v̇ are consistent.
@@ -277,6 +280,7 @@ impl WholeBodyController {
                 cop_qp_sole: [None; 2],
                 normal_force_qp: [0.0; 2],
                 cmp_qp: Vector2::zeros(),
+                swing_acceleration: None,
                 qp_iterations: 0,
                 qp_solve_us: 0.0,
                 base_residual: 0.0,
@@ -415,6 +419,13 @@ impl WholeBodyController {
                 if task.kind != TaskKind::SwingFoot {
                     task.kind = TaskKind::SwingFoot;
                     task.reset_weight(settings);
+                }
+                let linear_weight = match desired.momentum_weight {
+                    MomentumWeight::High => settings.swing_foot_linear_weight_high,
+                    _ => settings.swing_foot_linear_weight,
+                };
+                for r in 0..3 {
+                    task.weight[r] = linear_weight;
                 }
                 let m = self.data.o_m_f[self.sole_frames[side]];
                 let pos_err = sample.position - m.trans;
@@ -613,6 +624,17 @@ impl WholeBodyController {
                 kin.com.y - force.y * h / force.z,
             );
         }
+        out.swing_acceleration = desired.swing.map(|(side, _)| {
+            let (jac, task) = (
+                &self.jac[side.index()],
+                &self.input.tasks[TASK_FOOT[side.index()]],
+            );
+            let chosen = Vector3::from_fn(|r, _| {
+                (jac.row(r) * &sol.qp.vdot)[0] + self.jdot_v[side.index()][r]
+            });
+            let asked = Vector3::from_fn(|r, _| task.desired[r] + self.jdot_v[side.index()][r]);
+            (chosen, asked)
+        });
         out.qp_iterations = sol.qp.iterations;
         out.qp_solve_us = sol.qp.total_time_s * 1e6;
         Ok(&self.output)
@@ -690,6 +712,80 @@ mod tests {
         assert!(
             without.abs() < 0.2 * with.abs(),
             "without foot flat: {without} rad/s^2"
+        );
+    }
+
+    /// Atlas in single support on its right foot, the left swinging towards a spot 3 cm
+    /// ahead of it, while lunging asks for a hard backward momentum rate; returns how far
+    /// the QP's swing-foot acceleration falls short of the task's, forward [m/s²].
+    fn swing_shortfall_while_lunging(settings: WbcSettings) -> f64 {
+        let joint = |n: &str| JOINT_NAMES.iter().position(|x| *x == n).expect("joint");
+        let mut state = RobotState::new();
+        state.q[2] = 0.93;
+        state.q[6] = 1.0;
+        for side in ["l", "r"] {
+            for (j, v) in [("hpy", -0.15), ("kny", 0.3), ("aky", -0.15)] {
+                state.q[7 + joint(&format!("{side}_leg_{j}"))] = v;
+            }
+        }
+        // the left foot lifted 5 cm
+        state.q[7 + joint("l_leg_hpy")] = -0.35;
+        state.q[7 + joint("l_leg_kny")] = 0.7;
+        state.q[7 + joint("l_leg_aky")] = -0.35;
+        state.feet[1] = FootForce {
+            fz: 1500.0,
+            cop_sole: Some(Vector2::zeros()),
+        };
+        let mut wb = WholeBodyController::new(WholeBodyGains::default(), settings).unwrap();
+        let kin = wb.update_kinematics(&state).unwrap();
+        let left = kin.sole_pose[0];
+        let sole = [[0.13, 0.06], [-0.09, 0.06], [-0.09, -0.06], [0.13, -0.06]]
+            .map(|[x, y]| Vector2::new(x, y));
+        let target = SwingSample {
+            position: left.translation.vector + Vector3::new(0.03, 0.0, 0.0),
+            velocity: Vector3::zeros(),
+            acceleration: Vector3::zeros(),
+            orientation: left.rotation,
+            angular_velocity: Vector3::zeros(),
+            angular_acceleration: Vector3::zeros(),
+        };
+        let desired = WholeBodyDesired {
+            in_contact: [false, true],
+            contact_points_sole: [sole, sole],
+            cop_desired_sole: [None; 2],
+            foot_flat: [None, None],
+            swing: Some((Side::Left, target)),
+            momentum_rate_xy: Vector2::new(-400.0, 0.0),
+            momentum_weight: MomentumWeight::High,
+            com_height: kin.com.z,
+            yaw: 0.0,
+        };
+        let out = wb.solve(&state, &desired).unwrap();
+        let (chosen, asked) = out.swing_acceleration.expect("a swing foot");
+        eprintln!(
+            "swing foot x acceleration: asked {:.2}, chosen {:.2} m/s^2",
+            asked.x, chosen.x
+        );
+        asked.x - chosen.x
+    }
+
+    /// Lunging raises the swing foot's weight with the momentum weight, so the lunge
+    /// comes from the upper body rather than from dragging the swing foot off its spot.
+    #[test]
+    fn lunging_does_not_drag_the_swing_foot_off_its_landing_spot() {
+        let raised = swing_shortfall_while_lunging(WbcSettings::default());
+        let unraised = swing_shortfall_while_lunging(WbcSettings {
+            swing_foot_linear_weight_high: WbcSettings::default().swing_foot_linear_weight,
+            ..WbcSettings::default()
+        });
+        eprintln!("shortfall {raised:.2} m/s^2 raised, {unraised:.2} unraised");
+        assert!(
+            unraised > 0.5,
+            "the lunge took only {unraised} m/s^2 of the swing"
+        );
+        assert!(
+            raised.abs() < 0.3 * unraised,
+            "raised: {raised}, unraised: {unraised}"
         );
     }
 

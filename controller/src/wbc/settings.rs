@@ -68,6 +68,10 @@ pub struct WbcSettings {
     /// Swing foot SE(3): linear and angular weight.
     pub swing_foot_linear_weight: f64,
     pub swing_foot_angular_weight: f64,
+    /// Swing foot linear weight while lunging: raised with the momentum weight, so the
+    /// lunge comes from the upper body and does not drag the swing foot off its landing
+    /// spot (at the normal weight it pulled the foot 3 cm back late in a swing).
+    pub swing_foot_linear_weight_high: f64,
     /// Support foot (all six rows).
     pub support_foot_weight: f64,
     pub pelvis_orientation_weight: [f64; 3],
@@ -104,6 +108,7 @@ impl Default for WbcSettings {
             momentum_weight_high: [0.5, 0.5, 0.05],
             swing_foot_linear_weight: 30.0,
             swing_foot_angular_weight: 0.5,
+            swing_foot_linear_weight_high: 300.0,
             support_foot_weight: 50.0,
             pelvis_orientation_weight: [5.0, 5.0, 5.0],
             chest_orientation_weight: [15.0, 10.0, 5.0],
