@@ -114,6 +114,13 @@ pub struct WalkingSettings {
     /// only by the next step. With the plan's 0.6 s, `lines-unknown` fell within six
     /// steps in 6 of 6 runs.
     pub found_hinge_swing_time: f64,
+    /// A foot that lands and within `landing_confirm_time` [s] unloads again (below
+    /// `lost_contact_force` [N] for `lost_contact_time` [s]) bounced: it swings on,
+    /// descending onto its target. Taken as planted, it drifted 10 cm in the air after
+    /// a 2 kN impact on a post and came down with the post under its toe.
+    pub landing_confirm_time: f64,
+    pub lost_contact_force: f64,
+    pub lost_contact_time: f64,
 }
 
 impl Default for WalkingSettings {
@@ -145,6 +152,9 @@ impl Default for WalkingSettings {
             restep_offset: 0.01,
             restep_swing_height: 0.04,
             found_hinge_swing_time: 0.4,
+            landing_confirm_time: 0.25,
+            lost_contact_force: 20.0,
+            lost_contact_time: 0.01,
         }
     }
 }
@@ -230,6 +240,17 @@ pub struct Walking {
     to_standing_time: f64,
     /// The index of the step last inserted to re-place a foot off its ankle.
     restep: Option<usize>,
+    /// The last touchdown, until it is confirmed.
+    landing: Option<Landing>,
+}
+
+/// A touchdown not yet confirmed: the step that landed, when, and since when its foot
+/// has been unloaded.
+#[derive(Clone, Copy, Debug)]
+struct Landing {
+    step: usize,
+    time: f64,
+    unloaded_since: Option<f64>,
 }
 
 impl Walking {
@@ -258,6 +279,7 @@ impl Walking {
             squaring_up: false,
             to_standing_time: settings.final_transfer_time,
             restep: None,
+            landing: None,
         }
     }
 
@@ -607,6 +629,42 @@ impl Walking {
         }
     }
 
+    /// A foot that came off again just after its touchdown (see `landing_confirm_time`)
+    /// swings on from where it is, straight to its target and down onto it.
+    fn resume_bounced_swing(&mut self, time: f64, feet: &[FootSense; 2]) {
+        let Some(landing) = self.landing.as_mut() else {
+            return;
+        };
+        let just_landed = matches!(self.phase,
+            Phase::Explore { step } | Phase::Transfer { step } if step == landing.step + 1);
+        if !just_landed || time - landing.time > self.settings.landing_confirm_time {
+            self.landing = None;
+            return;
+        }
+        let s = self.steps[landing.step];
+        let foot = &feet[s.side.index()];
+        if foot.fz >= self.settings.lost_contact_force {
+            landing.unloaded_since = None;
+            return;
+        }
+        let since = *landing.unloaded_since.get_or_insert(time);
+        if time - since < self.settings.lost_contact_time {
+            return;
+        }
+        // Sampled from its end on, this swing is over the target and descends onto it.
+        self.swing = Some(SwingTrajectory::new(
+            foot.sole_pose.translation.vector,
+            foot.sole_pose.rotation,
+            s.sole_pose.translation.vector,
+            s.sole_pose.rotation,
+            s.swing_time,
+            0.0,
+        ));
+        self.phase = Phase::Swing { step: landing.step };
+        self.phase_start = time - s.swing_time;
+        self.landing = None;
+    }
+
     /// Time into the ICP plan; in swing it is held at touchdown time, not run on into
     /// the next transfer.
     fn plan_time(&self, time: f64) -> f64 {
@@ -709,6 +767,7 @@ impl Walking {
     ) -> WalkingOutput {
         let mut touchdown = None;
         let mut plan_finished = false;
+        self.resume_bounced_swing(time, feet);
         let t_phase = time - self.phase_start;
         match self.phase {
             Phase::Standing => {}
@@ -760,6 +819,11 @@ impl Walking {
                 let overrun = t_phase > s.swing_time + self.settings.max_swing_overrun;
                 if (phase >= self.settings.touchdown_min_phase && loaded) || overrun {
                     touchdown = Some(s);
+                    self.landing = Some(Landing {
+                        step,
+                        time,
+                        unloaded_since: None,
+                    });
                     self.swing = None;
                     self.planted[s.side.index()] = feet[s.side.index()].sole_pose;
                     self.footholds[s.side.index()] = s.foothold;
@@ -1364,6 +1428,85 @@ mod tests {
         assert!((known_line - 0.6).abs() < 1e-12, "{known_line}");
         let full = next_swing_time(FootholdKind::Full, FootholdKind::Full);
         assert!((full - 0.6).abs() < 1e-12, "{full}");
+    }
+
+    /// A foot that bounces off its target just after touchdown is not planted: the step
+    /// swings on, over its target and down onto it, and lands again.
+    #[test]
+    fn a_foot_that_bounces_off_its_landing_swings_on_to_its_target() {
+        let mut feet = standing_feet();
+        let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
+        w.start_plan(
+            vec![step(Side::Left, 0.3, 0.12), step(Side::Right, 0.6, -0.12)],
+            0.0,
+        );
+        let (dt, mut t) = (1e-3, 0.0);
+        let mut swing_start = None;
+        let mut touchdowns = vec![];
+        let mut resumed_at = None;
+        while t < 3.0 && touchdowns.len() < 2 {
+            t += dt;
+            let out = w.step(t, &feet, None);
+            if let (Some((Side::Left, sample)), Some(t0)) = (out.swing, touchdowns.first()) {
+                // swinging again after the bounce: at the target, going down
+                let target = Vector3::new(0.3, 0.12, 0.0);
+                resumed_at.get_or_insert(t);
+                assert!((sample.position.xy() - target.xy()).norm() < 1e-9);
+                assert!(sample.velocity.z <= 0.0 && sample.position.z <= 1e-12);
+                // the foot comes down 0.1 s after it bounced
+                feet[0].sole_pose.translation.vector = sample.position;
+                feet[0].fz = if t - t0 > 0.12 { 900.0 } else { 0.0 };
+                continue;
+            }
+            follow_swing(&mut feet, &out, &mut swing_start, t);
+            if out.touchdown.is_some() {
+                touchdowns.push(t);
+                swing_start = None;
+            }
+            if touchdowns.len() == 1 && t - touchdowns[0] > 0.005 {
+                // bounced up 2 cm behind the target
+                feet[0].fz = 5.0;
+                feet[0].sole_pose = pose(0.28, 0.12);
+            }
+        }
+        let resumed = resumed_at.expect("the step swung on after the bounce");
+        assert!(
+            resumed - touchdowns[0] < 0.03,
+            "resumed after {} s",
+            resumed - touchdowns[0]
+        );
+        assert_eq!(touchdowns.len(), 2, "landed again");
+        assert_eq!(w.phase(), Phase::Transfer { step: 1 });
+        // planted where it landed the second time: on the target
+        assert!((w.planted()[0].translation.vector.xy() - Vector2::new(0.3, 0.12)).norm() < 1e-6);
+    }
+
+    /// A foot that stays loaded after its touchdown is planted as before.
+    #[test]
+    fn a_foot_that_stays_down_is_not_taken_for_a_bounce() {
+        let mut feet = standing_feet();
+        let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
+        w.start_plan(
+            vec![step(Side::Left, 0.3, 0.12), step(Side::Right, 0.6, -0.12)],
+            0.0,
+        );
+        let (dt, mut t) = (1e-3, 0.0);
+        let mut swing_start = None;
+        let mut landed = None;
+        while t < 2.0 {
+            t += dt;
+            let out = w.step(t, &feet, None);
+            if landed.is_some() && out.swing.is_some_and(|(s, _)| s == Side::Left) {
+                panic!("swinging again at {t}");
+            }
+            follow_swing(&mut feet, &out, &mut swing_start, t);
+            if out.touchdown.is_some() && landed.is_none() {
+                landed = Some(t);
+                // loaded lightly, but loaded
+                feet[0].fz = 40.0;
+            }
+        }
+        assert!(landed.is_some());
     }
 
     /// Lifting a foot off a line stance waits, with the reference held still, until the
