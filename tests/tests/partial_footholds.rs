@@ -392,10 +392,9 @@ fn distance_to_segment(p: [f64; 2], line: &[[f64; 2]]) -> f64 {
 /// Must-show (c): `point`, the left foot on 2 x 2 cm posts, the right on a flat strip:
 /// the planner's plan to the goal alternates posts and full footholds. Judged: at least
 /// three landings on posts with a full-foothold step between each (six steps), and the
-/// walk to the goal.
+/// walk to the goal. It walked to the goal in 8 of 8 runs, two at a time, once a
+/// bounce off a post was caught and lunging left the swing foot alone.
 #[test]
-#[ignore = "issue 7 (c) is not reliable yet: 6 of 10 runs of this test walked to the goal \
-            (the benchmark's `point` row 5 of 6); run it with --ignored"]
 fn walks_on_two_centimetre_posts_alternating_with_full_footholds() -> Result<()> {
     let (mut s, goal, plan) = walk_to_the_goal("point")?;
     let planned_points = plan["plan"]["steps"]
