@@ -114,13 +114,16 @@ pub struct WalkingSettings {
     /// only by the next step. With the plan's 0.6 s, `lines-unknown` fell within six
     /// steps in 6 of 6 runs.
     pub found_hinge_swing_time: f64,
-    /// A foot that lands and within `landing_confirm_time` [s] unloads again (below
-    /// `lost_contact_force` [N] for `lost_contact_time` [s]) bounced: it swings on,
-    /// descending onto its target. Taken as planted, it drifted 10 cm in the air after
-    /// a 2 kN impact on a post and came down with the post under its toe.
+    /// A foot that lands and within `landing_confirm_time` [s] comes off again (below
+    /// `lost_contact_force` [N] for `lost_contact_time` [s], and `lost_contact_rise` [m]
+    /// above where it landed) bounced: it swings on, descending onto its target. Taken
+    /// as planted, it drifted 10 cm in the air after a 2 kN impact on a post and came
+    /// down with the post under its toe. The rise tells a bounce from a foot resting on
+    /// a post with its load flickering (on and off for 0.4 s there, never 0.2 mm up).
     pub landing_confirm_time: f64,
     pub lost_contact_force: f64,
     pub lost_contact_time: f64,
+    pub lost_contact_rise: f64,
 }
 
 impl Default for WalkingSettings {
@@ -154,7 +157,8 @@ impl Default for WalkingSettings {
             found_hinge_swing_time: 0.4,
             landing_confirm_time: 0.25,
             lost_contact_force: 20.0,
-            lost_contact_time: 0.01,
+            lost_contact_time: 0.03,
+            lost_contact_rise: 0.001,
         }
     }
 }
@@ -244,12 +248,13 @@ pub struct Walking {
     landing: Option<Landing>,
 }
 
-/// A touchdown not yet confirmed: the step that landed, when, and since when its foot
-/// has been unloaded.
+/// A touchdown not yet confirmed: the step that landed, when and at what sole height,
+/// and since when its foot has been unloaded.
 #[derive(Clone, Copy, Debug)]
 struct Landing {
     step: usize,
     time: f64,
+    height: f64,
     unloaded_since: Option<f64>,
 }
 
@@ -648,7 +653,9 @@ impl Walking {
             return;
         }
         let since = *landing.unloaded_since.get_or_insert(time);
-        if time - since < self.settings.lost_contact_time {
+        let risen = foot.sole_pose.translation.z - landing.height;
+        if time - since < self.settings.lost_contact_time || risen < self.settings.lost_contact_rise
+        {
             return;
         }
         // Sampled from its end on, this swing is over the target and descends onto it.
@@ -822,6 +829,7 @@ impl Walking {
                     self.landing = Some(Landing {
                         step,
                         time,
+                        height: feet[s.side.index()].sole_pose.translation.z,
                         unloaded_since: None,
                     });
                     self.swing = None;
@@ -1464,14 +1472,15 @@ mod tests {
                 swing_start = None;
             }
             if touchdowns.len() == 1 && t - touchdowns[0] > 0.005 {
-                // bounced up 2 cm behind the target
+                // bounced 5 mm up, 2 cm behind the target
                 feet[0].fz = 5.0;
                 feet[0].sole_pose = pose(0.28, 0.12);
+                feet[0].sole_pose.translation.z = 0.005;
             }
         }
         let resumed = resumed_at.expect("the step swung on after the bounce");
         assert!(
-            resumed - touchdowns[0] < 0.03,
+            resumed - touchdowns[0] < 0.05,
             "resumed after {} s",
             resumed - touchdowns[0]
         );
@@ -1481,7 +1490,8 @@ mod tests {
         assert!((w.planted()[0].translation.vector.xy() - Vector2::new(0.3, 0.12)).norm() < 1e-6);
     }
 
-    /// A foot that stays loaded after its touchdown is planted as before.
+    /// A foot that stays down after its touchdown is planted as before, lightly loaded
+    /// or with its load flickering off and on (as on a post), as long as it does not rise.
     #[test]
     fn a_foot_that_stays_down_is_not_taken_for_a_bounce() {
         let mut feet = standing_feet();
@@ -1492,18 +1502,22 @@ mod tests {
         );
         let (dt, mut t) = (1e-3, 0.0);
         let mut swing_start = None;
-        let mut landed = None;
+        let mut landed: Option<f64> = None;
         while t < 2.0 {
             t += dt;
             let out = w.step(t, &feet, None);
             if landed.is_some() && out.swing.is_some_and(|(s, _)| s == Side::Left) {
                 panic!("swinging again at {t}");
             }
+            if let Some(t0) = landed {
+                // unloaded 40 ms of every 60, at the height it landed
+                let ms = ((t - t0) * 1e3).round() as i64;
+                feet[0].fz = if ms % 60 < 40 { 0.0 } else { 300.0 };
+                continue;
+            }
             follow_swing(&mut feet, &out, &mut swing_start, t);
-            if out.touchdown.is_some() && landed.is_none() {
+            if out.touchdown.is_some() {
                 landed = Some(t);
-                // loaded lightly, but loaded
-                feet[0].fz = 40.0;
             }
         }
         assert!(landed.is_some());
