@@ -314,6 +314,10 @@ impl Sim {
                 let now = self.time();
                 self.add_push(&cmd.body, cmd.force, cmd.point, now, cmd.duration)
             }
+            sim_command_t::PUSH_AT => {
+                let start = self.time().max(cmd.utime as f64 * 1e-6);
+                self.add_push(&cmd.body, cmd.force, cmd.point, start, cmd.duration)
+            }
             sim_command_t::RESET => self.reset(),
             sim_command_t::PAUSE => {
                 self.paused = true;

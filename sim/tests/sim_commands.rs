@@ -46,6 +46,46 @@ fn push_changes_momentum_by_its_impulse() {
     assert!(sim.handle_sim_command(&bad).is_err());
 }
 
+/// PUSH_AT starts at its sim time (utime), not on arrival; one whose time has passed
+/// starts at once.
+#[test]
+fn a_push_at_a_sim_time_waits_for_it() {
+    let (mut sim, mut pd) = sim_on_flat();
+    run(&mut sim, &mut pd, 500);
+    let v0 = sim.truth.com_velocity[1];
+    let start = sim.time() + 0.1;
+    let push = sim_command_t {
+        utime: (start * 1e6).round() as i64,
+        command: sim_command_t::PUSH_AT,
+        body: "pelvis".into(),
+        force: [0.0, 100.0, 0.0],
+        duration: 0.05,
+        ..Default::default()
+    };
+    sim.handle_sim_command(&push).unwrap();
+    run(&mut sim, &mut pd, 90);
+    let before = sim.truth.com_velocity[1] - v0;
+    run(&mut sim, &mut pd, 70);
+    let after = sim.truth.com_velocity[1] - v0;
+    let expected = 5.0 / sim.model().total_mass();
+    eprintln!("push at {start:.3} s: dv_y {before:.4} before it, {after:.4} after");
+    assert!(
+        before.abs() < 0.1 * expected,
+        "moved before its time: {before}"
+    );
+    assert!(after > 0.3 * expected, "no push after its time: {after}");
+    // already past: at once
+    let late = sim_command_t {
+        utime: 0,
+        force: [0.0, -100.0, 0.0],
+        ..push
+    };
+    let v1 = sim.truth.com_velocity[1];
+    sim.handle_sim_command(&late).unwrap();
+    run(&mut sim, &mut pd, 50);
+    assert!(sim.truth.com_velocity[1] - v1 < -0.3 * expected);
+}
+
 #[test]
 fn reset_returns_the_start_exactly_and_pause_freezes() {
     let (mut sim, mut pd) = sim_on_flat();

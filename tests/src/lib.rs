@@ -61,7 +61,16 @@ pub struct ProcessGuard {
 impl ProcessGuard {
     /// Spawn a workspace binary with `args` on the given LCM URL.
     pub fn spawn(name: &str, args: &[&str], lcm_url: &str) -> Result<Self> {
-        let path = bin_path(name)?;
+        Self::spawn_program(name, &bin_path(name)?, args, lcm_url)
+    }
+
+    /// Spawn the program at `path` (a system tool, say) with `args` on the LCM URL.
+    pub fn spawn_program(
+        name: &str,
+        path: &std::path::Path,
+        args: &[&str],
+        lcm_url: &str,
+    ) -> Result<Self> {
         let child = Command::new(&path)
             .args(args)
             .env("LCM_DEFAULT_URL", lcm_url)

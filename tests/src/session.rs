@@ -30,6 +30,10 @@ pub struct Session {
     pub keep_statuses: bool,
 }
 
+/// Set to a directory, this makes every session a test starts record its LCM traffic
+/// there with Debian's lcm-logger, to look into a failure afterwards.
+pub const RECORD_LCM_LOG: &str = "FOOTHOLD_TEST_LCMLOG";
+
 pub fn pose_to_msg(p: &Isometry3<f64>) -> position_3d_t {
     let mut m = position_3d_t::default();
     m.translation.x = p.translation.x;
@@ -118,6 +122,25 @@ impl Session {
         ];
         if with_planner {
             procs.push(ProcessGuard::spawn("planner", &[], &url)?);
+        }
+        if let Some(dir) = std::env::var_os(RECORD_LCM_LOG) {
+            // named by scenario and port, so parallel tests keep their own logs
+            let port = url
+                .rsplit(':')
+                .next()
+                .unwrap_or("")
+                .split('?')
+                .next()
+                .unwrap_or("");
+            let file = std::path::Path::new(&dir).join(format!("{scenario}-{port}.lcmlog"));
+            let file = file.to_string_lossy().into_owned();
+            procs.push(ProcessGuard::spawn_program(
+                "lcm-logger",
+                std::path::Path::new("lcm-logger"),
+                &["--quiet", "--force", "--lcm-url", &url, &file],
+                &url,
+            )?);
+            eprintln!("recording the session's LCM log in {file}");
         }
         procs.push(ProcessGuard::spawn("sim", &args, &url)?);
         Ok(Self {
@@ -237,6 +260,20 @@ impl Session {
             point: [0.0; 3],
             duration,
             ..Default::default()
+        };
+        self.lcm.publish("SIM_COMMAND", &msg)?;
+        Ok(())
+    }
+
+    /// A push on the pelvis as `push`, starting at sim time `start` [s] (PUSH_AT).
+    pub fn push_at(&self, force: [f64; 3], duration: f64, start: f64) -> Result<()> {
+        let msg = sim_command_t {
+            utime: (start * 1e6).round() as i64,
+            command: sim_command_t::PUSH_AT,
+            body: "pelvis".into(),
+            force,
+            point: [0.0; 3],
+            duration,
         };
         self.lcm.publish("SIM_COMMAND", &msg)?;
         Ok(())

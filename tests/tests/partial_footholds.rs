@@ -294,16 +294,21 @@ fn edges_nobody_knew_of_are_found_by_exploration() -> Result<()> {
 /// four more steps. With the lunge on a line stance off, none of 4 runs did (2 fell, 2
 /// stopped); with it 4 of 4.
 #[test]
-#[ignore = "issue 7 (d) is not reliable yet: 6 of 8 runs of this test recovered (4 of 4 \
-            alone, 2 of 4 beside other sessions); run it with --ignored"]
+#[ignore = "issue 7 (d) is not reliable yet: pushed 0.05 s into the swing, 9 of 12 runs \
+            recovered by lunging; 3 fell 3 to 5 s later (the ICP outside the support while \
+            the next foothold was explored); run it with --ignored"]
 fn a_lateral_push_on_a_line_stance_is_recovered_by_lunging() -> Result<()> {
     let force: f64 = std::env::var("FOOTHOLD_PUSH_N").map_or(Ok(150.0), |v| v.parse())?;
+    // Later in the 0.44 s swing the ICP error stays under the lunge threshold
+    // (`hinge_push_icp_error`) until the landing, which alone recovers: at 0.15 s 2 of 4
+    // runs lunged, at 0.2 s none of 4 (all 8 walked on).
+    let phase: f64 = std::env::var("FOOTHOLD_PUSH_PHASE").map_or(Ok(0.05), |v| v.parse())?;
     let duration = 0.1;
     let (mut s, _, _) = walk_to_the_goal("lines")?;
 
-    // Push once, early in a swing off an explored edge, towards the swing foot's side.
-    // Judged until four landings after the push: the recovery, not the rest of the walk
-    // (whose whole-walk rate is the benchmark's `lines` row).
+    // Push once, `phase` s (sim time) into a swing off an explored edge, towards the swing
+    // foot's side. Judged until four landings after the push: the recovery, not the rest of
+    // the walk (whose whole-walk rate is the benchmark's `lines` row).
     let pushed: std::cell::Cell<Option<(f64, usize)>> = std::cell::Cell::new(None);
     let recovered = |l: &[Landing]| {
         pushed
@@ -322,9 +327,16 @@ fn a_lateral_push_on_a_line_stance_is_recovered_by_lunging() -> Result<()> {
         };
         if let [k] = stance[..] {
             if on_line(k) {
+                // statuses come in order, one a tick: this one is the swing's first
+                let start = st.utime as f64 * 1e-6 + phase;
+                ensure!(
+                    s.time() + 0.02 < start,
+                    "the sim ran on to {:.3} s, past the push at {start:.3} s",
+                    s.time()
+                );
                 let towards_swing = if k == 0 { -1.0 } else { 1.0 };
-                s.push([0.0, towards_swing * force, 0.0], duration)?;
-                pushed.set(Some((s.time(), k)));
+                s.push_at([0.0, towards_swing * force, 0.0], duration, start)?;
+                pushed.set(Some((start, k)));
             }
         }
         Ok(())

@@ -233,6 +233,10 @@ pub struct PushArgs {
     /// Application point in the body frame: x,y,z [m].
     #[arg(long, value_parser = parse_triple, allow_hyphen_values = true, default_value = "0,0,0")]
     pub point: [f64; 3],
+    /// Start at this sim time [s] instead of now (a push at a set instant of a
+    /// lockstep run); a time already past starts it at once.
+    #[arg(long)]
+    pub at: Option<f64>,
 }
 
 #[derive(Debug, Args)]

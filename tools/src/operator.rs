@@ -492,11 +492,18 @@ pub fn push(lcm_url: &str, args: PushArgs) -> Result<()> {
     if !(args.duration.is_finite() && args.duration > 0.0) {
         bail!("--duration must be a positive number of seconds");
     }
+    if args.at.is_some_and(|t| !(t.is_finite() && t >= 0.0)) {
+        bail!("--at must be a sim time in seconds, 0 or more");
+    }
     let mut bus = OperatorBus::open(lcm_url)?;
     bus.pump(Duration::from_millis(200))?;
+    let (utime, command) = match args.at {
+        Some(t) => ((t * 1e6).round() as i64, sim_command_t::PUSH_AT),
+        None => (bus.sim_utime(), sim_command_t::PUSH),
+    };
     let msg = sim_command_t {
-        utime: bus.sim_utime(),
-        command: sim_command_t::PUSH,
+        utime,
+        command,
         body: args.body,
         force: args.force,
         point: args.point,

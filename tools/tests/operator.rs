@@ -355,6 +355,16 @@ fn plan_commit_stop_push_against_a_session() {
         String::from_utf8_lossy(&out.stderr)
     );
     wait_for(&seen, "SIM_COMMAND", |s| !s.pushes.is_empty());
+    let out = foothold(
+        port,
+        &["push", "0,60,0", "--duration", "0.1", "--at", "12.5"],
+    );
+    assert!(
+        out.status.success(),
+        "push --at: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    wait_for(&seen, "SIM_COMMAND at a sim time", |s| s.pushes.len() >= 2);
 
     stop.store(true, Ordering::Relaxed);
     session.join().unwrap();
@@ -369,6 +379,10 @@ fn plan_commit_stop_push_against_a_session() {
     assert_eq!(p.point, [0.0, 0.0, 0.1]);
     assert_eq!(p.duration, 0.25);
     assert_eq!(p.body, "pelvis");
+    let at = &s.pushes[1];
+    assert_eq!(at.command, sim_command_t::PUSH_AT);
+    assert_eq!(at.utime, 12_500_000, "the start sim time rides in utime");
+    assert_eq!(at.force, [0.0, 60.0, 0.0]);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
