@@ -33,6 +33,23 @@ fn plan_goal_to_file(s: &Session, tag: &str, goal: &str) -> Result<PathBuf> {
     Ok(plan_file)
 }
 
+/// Run until the controller has accepted `n` plans, at most 20 s of sim time. The
+/// operator tool ran while the session read nothing, so the session's time is behind
+/// the sim's by however long the tool took (seconds of sim time on a loaded machine);
+/// a window counted from it could close before the walk began.
+fn run_until_accepted(s: &mut Session, n: i64) -> Result<()> {
+    let t0 = s.time();
+    while s.status.as_ref().map_or(0, |st| st.plans_accepted) < n {
+        ensure!(
+            s.time() < t0 + 20.0,
+            "no plan accepted in 20 s of sim time after the commit"
+        );
+        let t = s.time();
+        s.run_until(t + 0.01, |_| Ok(()))?;
+    }
+    Ok(())
+}
+
 /// Count swing starts while running to `until`.
 fn run_counting_swings(s: &mut Session, until: f64, last_state: &mut String) -> Result<u32> {
     Ok(run_timing_swings(s, until, last_state)?.len() as u32)
@@ -60,6 +77,7 @@ fn plan_commit_walk_and_refusals() -> Result<()> {
     let plan_file = plan_to_file(&s, "walk")?;
     let plan_arg = plan_file.to_str().context("temp path is UTF-8")?;
     s.operator(&["commit", plan_arg])?;
+    run_until_accepted(&mut s, 1)?;
     let mut last_state = String::new();
     let t = s.time();
     let swings = run_counting_swings(&mut s, t + 12.0, &mut last_state)?;
@@ -139,6 +157,7 @@ fn stop_ends_walking_at_double_support() -> Result<()> {
     s.wait_standing(1.0)?;
     let plan_file = plan_to_file(&s, "stop")?;
     s.operator(&["commit", plan_file.to_str().context("temp path is UTF-8")?])?;
+    run_until_accepted(&mut s, 1)?;
     let mut last_state = String::new();
     let t = s.time();
     let swings = run_counting_swings(&mut s, t + 4.0, &mut last_state)?;
