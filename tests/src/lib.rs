@@ -71,7 +71,7 @@ impl ProcessGuard {
         args: &[&str],
         lcm_url: &str,
     ) -> Result<Self> {
-        let child = Command::new(&path)
+        let child = Command::new(path)
             .args(args)
             .env("LCM_DEFAULT_URL", lcm_url)
             .stdin(Stdio::null())
