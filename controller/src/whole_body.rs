@@ -661,11 +661,12 @@ mod tests {
     use crate::polygon::ConvexPolygon;
     use crate::robot_state::FootForce;
 
-    /// Atlas standing level with its left sole rolled `roll` rad at the ankle, on a line
-    /// along the sole's x axis; the QP's roll acceleration of that ankle, with the foot
-    /// flat objective on or off.
-    fn left_ankle_roll_acceleration(roll: f64, foot_flat: bool) -> f64 {
-        let joint = |n: &str| JOINT_NAMES.iter().position(|x| *x == n).expect("joint");
+    fn joint(name: &str) -> usize {
+        JOINT_NAMES.iter().position(|x| *x == name).expect("joint")
+    }
+
+    /// Atlas standing level, knees a little bent, its pelvis 0.93 m up.
+    fn standing_state() -> RobotState {
         let mut state = RobotState::new();
         state.q[2] = 0.93;
         state.q[6] = 1.0;
@@ -674,6 +675,14 @@ mod tests {
                 state.q[7 + joint(&format!("{side}_leg_{j}"))] = v;
             }
         }
+        state
+    }
+
+    /// Atlas standing level with its left sole rolled `roll` rad at the ankle, on a line
+    /// along the sole's x axis; the QP's roll acceleration of that ankle, with the foot
+    /// flat objective on or off.
+    fn left_ankle_roll_acceleration(roll: f64, foot_flat: bool) -> f64 {
+        let mut state = standing_state();
         state.q[7 + joint("l_leg_akx")] = roll;
         state.feet = [FootForce {
             fz: 900.0,
@@ -727,15 +736,7 @@ mod tests {
     /// ahead of it, while lunging asks for a hard backward momentum rate; returns how far
     /// the QP's swing-foot acceleration falls short of the task's, forward [m/s²].
     fn swing_shortfall_while_lunging(settings: WbcSettings) -> f64 {
-        let joint = |n: &str| JOINT_NAMES.iter().position(|x| *x == n).expect("joint");
-        let mut state = RobotState::new();
-        state.q[2] = 0.93;
-        state.q[6] = 1.0;
-        for side in ["l", "r"] {
-            for (j, v) in [("hpy", -0.15), ("kny", 0.3), ("aky", -0.15)] {
-                state.q[7 + joint(&format!("{side}_leg_{j}"))] = v;
-            }
-        }
+        let mut state = standing_state();
         // the left foot lifted 5 cm
         state.q[7 + joint("l_leg_hpy")] = -0.35;
         state.q[7 + joint("l_leg_kny")] = 0.7;

@@ -1438,16 +1438,22 @@ mod tests {
         assert!((full - 0.6).abs() < 1e-12, "{full}");
     }
 
-    /// A foot that bounces off its target just after touchdown is not planted: the step
-    /// swings on, over its target and down onto it, and lands again.
-    #[test]
-    fn a_foot_that_bounces_off_its_landing_swings_on_to_its_target() {
-        let mut feet = standing_feet();
+    /// Standing feet and a walk committed to two steps, the left foot first.
+    fn two_step_walk() -> ([FootSense; 2], Walking) {
+        let feet = standing_feet();
         let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
         w.start_plan(
             vec![step(Side::Left, 0.3, 0.12), step(Side::Right, 0.6, -0.12)],
             0.0,
         );
+        (feet, w)
+    }
+
+    /// A foot that bounces off its target just after touchdown is not planted: the step
+    /// swings on, over its target and down onto it, and lands again.
+    #[test]
+    fn a_foot_that_bounces_off_its_landing_swings_on_to_its_target() {
+        let (mut feet, mut w) = two_step_walk();
         let (dt, mut t) = (1e-3, 0.0);
         let mut swing_start = None;
         let mut touchdowns = vec![];
@@ -1494,12 +1500,7 @@ mod tests {
     /// or with its load flickering off and on (as on a post), as long as it does not rise.
     #[test]
     fn a_foot_that_stays_down_is_not_taken_for_a_bounce() {
-        let mut feet = standing_feet();
-        let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
-        w.start_plan(
-            vec![step(Side::Left, 0.3, 0.12), step(Side::Right, 0.6, -0.12)],
-            0.0,
-        );
+        let (mut feet, mut w) = two_step_walk();
         let (dt, mut t) = (1e-3, 0.0);
         let mut swing_start = None;
         let mut landed: Option<f64> = None;
