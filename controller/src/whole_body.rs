@@ -637,7 +637,7 @@ impl WholeBodyController {
                 &self.input.tasks[TASK_FOOT[side.index()]],
             );
             let chosen = Vector3::from_fn(|r, _| {
-                (jac.row(r) * &sol.qp.vdot)[0] + self.jdot_v[side.index()][r]
+                jac.row(r).tr_dot(&sol.qp.vdot) + self.jdot_v[side.index()][r]
             });
             let asked = Vector3::from_fn(|r, _| task.desired[r] + self.jdot_v[side.index()][r]);
             (chosen, asked)
