@@ -68,9 +68,10 @@ pub struct WbcSettings {
     /// Swing foot SE(3): linear and angular weight.
     pub swing_foot_linear_weight: f64,
     pub swing_foot_angular_weight: f64,
-    /// Swing foot linear weight while lunging: raised with the momentum weight, so the
-    /// lunge comes from the upper body and does not drag the swing foot off its landing
-    /// spot (at the normal weight it pulled the foot 3 cm back late in a swing).
+    /// Swing foot linear weight while lunging, for a swing onto a line or a point:
+    /// raised with the momentum weight, so the lunge comes from the upper body and does
+    /// not drag the foot off its landing spot (at the normal weight it pulled a foot 3 cm
+    /// back off a post late in its swing).
     pub swing_foot_linear_weight_high: f64,
     /// Support foot (all six rows).
     pub support_foot_weight: f64,
