@@ -114,7 +114,7 @@ pub struct WalkingSettings {
     /// only by the next step. With the plan's 0.6 s, `lines-unknown` fell within six
     /// steps in 6 of 6 runs.
     pub found_hinge_swing_time: f64,
-    /// A foot that lands and within `landing_confirm_time` [s] comes off again (below
+    /// A foot that lands on a point and within `landing_confirm_time` [s] comes off again (below
     /// `lost_contact_force` [N] for `lost_contact_time` [s], and `lost_contact_rise` [m]
     /// above where it landed) bounced: it swings on, descending onto its target. Taken
     /// as planted, it drifted 10 cm in the air after a 2 kN impact on a post and came
@@ -648,6 +648,11 @@ impl Walking {
         }
         let s = self.steps[landing.step];
         let foot = &feet[s.side.index()];
+        // Posts only: a foot rolling onto an edge also unloads and rises for a moment.
+        if s.foothold_kind != FootholdKind::Point {
+            self.landing = None;
+            return;
+        }
         if foot.fz >= self.settings.lost_contact_force {
             landing.unloaded_since = None;
             return;
@@ -1438,14 +1443,15 @@ mod tests {
         assert!((full - 0.6).abs() < 1e-12, "{full}");
     }
 
-    /// Standing feet and a walk committed to two steps, the left foot first.
+    /// Standing feet and a walk committed to two steps, the left foot first onto a post.
     fn two_step_walk() -> ([FootSense; 2], Walking) {
         let feet = standing_feet();
         let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
-        w.start_plan(
-            vec![step(Side::Left, 0.3, 0.12), step(Side::Right, 0.6, -0.12)],
-            0.0,
-        );
+        let onto_a_post = Footstep {
+            foothold_kind: FootholdKind::Point,
+            ..step(Side::Left, 0.3, 0.12)
+        };
+        w.start_plan(vec![onto_a_post, step(Side::Right, 0.6, -0.12)], 0.0);
         (feet, w)
     }
 
