@@ -160,7 +160,8 @@ fn stop_ends_walking_at_double_support() -> Result<()> {
     run_until_accepted(&mut s, 1)?;
     let mut last_state = String::new();
     let t = s.time();
-    let swings = run_counting_swings(&mut s, t + 4.0, &mut last_state)?;
+    // 3 s from the acceptance: two or three swings, well before the plan's last steps
+    let swings = run_counting_swings(&mut s, t + 3.0, &mut last_state)?;
     let planned = s.status.as_ref().map_or(0, |st| st.num_steps);
     ensure!(swings >= 2, "walking did not start ({swings} swings)");
     let sent = s.operator(&["stop"])?;
