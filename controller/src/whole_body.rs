@@ -140,11 +140,12 @@ pub struct WholeBodyDesired {
     /// any such foot also lets the torso roll and pitch more.
     pub foot_flat: [Option<UnitQuaternion<f64>>; 2],
     pub swing: Option<(Side, SwingSample)>,
-    /// The swing lands on a line or a point, where a few centimetres decide the foothold:
-    /// while lunging its weight goes up with the momentum weight, so the lunge does not
-    /// drag it off its landing spot (it pulled a foot 3 cm back off a post). Onto a
-    /// full foothold the swing keeps its normal weight, free to help the lunge.
-    pub swing_lands_on_hinge: bool,
+    /// The swing lands on a point, where a centimetre decides the foothold: while
+    /// lunging its weight goes up with the momentum weight, so the lunge does not drag it
+    /// off its landing spot (it pulled a foot 3 cm back off a post). Elsewhere the swing
+    /// keeps its normal weight, free to help the lunge: raised for every swing, a
+    /// square-up swing on flat ground landed 5.7° off its yaw.
+    pub swing_lands_on_point: bool,
     /// Desired linear momentum rate, x and y from the CMP law [N]; z from the height law.
     pub momentum_rate_xy: Vector2<f64>,
     pub momentum_weight: MomentumWeight,
@@ -426,7 +427,7 @@ impl WholeBodyController {
                     task.reset_weight(settings);
                 }
                 let linear_weight = match desired.momentum_weight {
-                    MomentumWeight::High if desired.swing_lands_on_hinge => {
+                    MomentumWeight::High if desired.swing_lands_on_point => {
                         settings.swing_foot_linear_weight_high
                     }
                     _ => settings.swing_foot_linear_weight,
@@ -705,7 +706,7 @@ mod tests {
             cop_desired_sole: [None; 2],
             foot_flat: [foot_flat.then_some(level), None],
             swing: None,
-            swing_lands_on_hinge: false,
+            swing_lands_on_point: false,
             momentum_rate_xy: Vector2::zeros(),
             momentum_weight: MomentumWeight::Normal,
             com_height: kin.com.z,
@@ -764,7 +765,7 @@ mod tests {
             cop_desired_sole: [None; 2],
             foot_flat: [None, None],
             swing: Some((Side::Left, target)),
-            swing_lands_on_hinge: true,
+            swing_lands_on_point: true,
             momentum_rate_xy: Vector2::new(-400.0, 0.0),
             momentum_weight: MomentumWeight::High,
             com_height: kin.com.z,
