@@ -114,9 +114,9 @@ pub struct WalkingSettings {
     /// only by the next step. With the plan's 0.6 s, `lines-unknown` fell within six
     /// steps in 6 of 6 runs.
     pub found_hinge_swing_time: f64,
-    /// A foot that lands on a point and within `landing_confirm_time` [s] comes off again (below
-    /// `lost_contact_force` [N] for `lost_contact_time` [s], and `lost_contact_rise` [m]
-    /// above where it landed) bounced: it swings on, descending onto its target. Taken
+    /// A foot that lands on a point and within `landing_confirm_time` [s] comes off
+    /// again (below `lost_contact_force` [N] for `lost_contact_time` [s], and
+    /// `lost_contact_rise` [m] above where it landed) bounced: it swings on, descending onto its target. Taken
     /// as planted, it drifted 10 cm in the air after a 2 kN impact on a post and came
     /// down with the post under its toe. The rise tells a bounce from a foot resting on
     /// a post with its load flickering (on and off for 0.4 s there, never 0.2 mm up).
@@ -244,7 +244,7 @@ pub struct Walking {
     to_standing_time: f64,
     /// The index of the step last inserted to re-place a foot off its ankle.
     restep: Option<usize>,
-    /// The last touchdown, until it is confirmed.
+    /// The last touchdown on a point, until it is confirmed.
     landing: Option<Landing>,
 }
 
@@ -648,11 +648,6 @@ impl Walking {
         }
         let s = self.steps[landing.step];
         let foot = &feet[s.side.index()];
-        // Posts only: a foot rolling onto an edge also unloads and rises for a moment.
-        if s.foothold_kind != FootholdKind::Point {
-            self.landing = None;
-            return;
-        }
         if foot.fz >= self.settings.lost_contact_force {
             landing.unloaded_since = None;
             return;
@@ -831,7 +826,9 @@ impl Walking {
                 let overrun = t_phase > s.swing_time + self.settings.max_swing_overrun;
                 if (phase >= self.settings.touchdown_min_phase && loaded) || overrun {
                     touchdown = Some(s);
-                    self.landing = Some(Landing {
+                    // Posts only: a foot rolling onto an edge also unloads and rises
+                    // for a moment.
+                    self.landing = (s.foothold_kind == FootholdKind::Point).then(|| Landing {
                         step,
                         time,
                         height: feet[s.side.index()].sole_pose.translation.z,
