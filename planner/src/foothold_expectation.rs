@@ -65,6 +65,17 @@ pub fn expect_foothold(
         }
     }
     if e.rejection.is_none() {
+        if let Some(gap) = line_end_gap(&e.region) {
+            if gap > params.max_line_end_gap {
+                e.rejection = Some(format!(
+                    "the line ends {:.1} cm short of the ankle, beyond max_line_end_gap {:.1} cm",
+                    gap * 100.0,
+                    params.max_line_end_gap * 100.0
+                ));
+            }
+        }
+    }
+    if e.rejection.is_none() {
         if let Some(h) = hinge_from_ankle(&e.region) {
             let off = h[0].hypot(h[1]);
             if off > params.max_hinge_ankle_offset {
@@ -102,6 +113,23 @@ fn hinge_from_ankle(region: &SupportRegion) -> Option<Point2> {
         }
         _ => None,
     }
+}
+
+/// How far along a line foothold its nearer end stops short of the point beside the
+/// ankle (0 when the line passes beside the ankle); `None` for other kinds.
+fn line_end_gap(region: &SupportRegion) -> Option<f64> {
+    if region.kind != FootholdKind::Line {
+        return None;
+    }
+    let [a, b] = region.line_sole?;
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let len = d[0].hypot(d[1]);
+    if len < 1e-9 {
+        return Some(a[0].hypot(a[1]));
+    }
+    // Where the ankle projects onto the line, in metres from `a` towards `b`.
+    let s = -(a[0] * d[0] + a[1] * d[1]) / len;
+    Some((-s).max(s - len).max(0.0))
 }
 
 /// Judges an already computed region.

@@ -12,9 +12,9 @@ use std::time::Instant;
 
 use scenario::{SoleShape, SupportScratch, TerrainGeometry};
 
-use crate::foothold_expectation::{double_support_ok, expect_foothold, Expectation};
+use crate::foothold_expectation::{expect_foothold, Expectation};
 use crate::parameters::PlannerParameters;
-use crate::step_reach::check_reach;
+use crate::step_reach::{check_reach, step_fits, Misfit};
 use crate::types::{FootPose, PlanStatus, Side};
 
 /// One placed foot of a found path.
@@ -328,30 +328,17 @@ impl FootstepSearch<'_> {
                         ..c.pose
                     },
                 };
-                if check_reach(&stance, swing, &pose, p).is_err() {
-                    rejections.reach += 1;
-                    continue;
-                }
-                let poor = |k: scenario::FootholdKind| {
-                    matches!(
-                        k,
-                        scenario::FootholdKind::Line | scenario::FootholdKind::Point
-                    )
-                };
-                let line = |k| k == scenario::FootholdKind::Line;
-                let (k_stance, k_new) = (exps[n.exp].region.kind, e.region.kind);
                 let lifted = nodes[n.parent].pose;
-                if (poor(k_stance) || poor(k_new))
-                    && stance.relative(&pose).0 > p.max_poor_step_length + 1e-9
-                    || (line(k_stance) || line(k_new))
-                        && lifted.distance_xy(&pose) > p.max_line_swing_length + 1e-9
-                {
-                    rejections.reach += 1;
-                    continue;
-                }
-                if double_support_ok(&exps[n.exp].polygon_world, &e.polygon_world, p).is_err() {
-                    rejections.support += 1;
-                    continue;
+                match step_fits(&stance, &exps[n.exp], &lifted, swing, &pose, e, p) {
+                    Ok(()) => {}
+                    Err(Misfit::Reach) => {
+                        rejections.reach += 1;
+                        continue;
+                    }
+                    Err(Misfit::Support) => {
+                        rejections.support += 1;
+                        continue;
+                    }
                 }
                 let g_new = c.g_lower
                     + p.cost_poor_foothold * (1.0 - e.quality)

@@ -20,6 +20,7 @@
 pub mod foothold_expectation;
 pub mod footstep_search;
 pub mod io;
+pub mod line_alignment;
 pub mod parameters;
 pub mod plan;
 pub mod step_reach;

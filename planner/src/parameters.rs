@@ -56,6 +56,12 @@ pub struct PlannerParameters {
     /// once the sole has slid to centre it [m]: with this model's ankle roll (45 N m) a
     /// foot carrying the weight 2.5 cm beside a line rolled off it at the next lift-off.
     pub max_hinge_ankle_offset: f64,
+    /// The farthest a line foothold may end short of the ankle, along the line [m]: the
+    /// search judges a line by where its extension passes the ankle, and stones ending
+    /// under the toe (the line from 4.8 cm ahead of the ankle) or the heel saturated the
+    /// ankle pitch or roll as the foot took the weight (`random-lines`). The ankle pitch
+    /// (92 N m) carries the whole weight 4.4 cm ahead of the ankle at most.
+    pub max_line_end_gap: f64,
     /// How far inside a partial foothold the ankle (the sole origin) must be [m]: with the
     /// heel alone on a platform's rim (the ankle 4 cm past it) the ICP reached the
     /// support's edge as the other foot lifted (`random-lines`). 2 cm made the plan onto
@@ -69,8 +75,9 @@ pub struct PlannerParameters {
     /// Weighted A*: f = g + w h.
     pub heuristic_weight: f64,
     /// Wall-clock limit for one request [s]. Ten randomly yawed line stones take up to
-    /// 2.9 s on an idle core (seeds 1 to 16 of `random-lines`); with 3 s, one of six
-    /// benchmark sessions ran out beside another session.
+    /// 2.5 s on an idle core (seeds 1 to 8 of `random-lines`), and in a session beside
+    /// another on two cores seed 2 ran out of 6 s. It stays below the launcher's 15 s
+    /// wait for a plan.
     pub time_budget: f64,
     pub max_steps: usize,
     /// Lattice resolution of step positions [m] and yaws [rad].
@@ -112,11 +119,12 @@ impl Default for PlannerParameters {
             min_line_length: 0.08,
             allow_points: true,
             max_hinge_ankle_offset: 0.01,
+            max_line_end_gap: 0.03,
             min_partial_ankle_margin: 0.0,
             min_double_support_area: 0.015,
             min_double_support_width: 0.08,
             heuristic_weight: 3.0,
-            time_budget: 6.0,
+            time_budget: 12.0,
             max_steps: 60,
             position_resolution: 0.05,
             yaw_resolution: 0.2,
@@ -164,8 +172,9 @@ impl PlannerParameters {
                 return bad(name, format!("must be positive and finite, got {v}"));
             }
         }
-        let non_negative: [(&'static str, f64); 10] = [
+        let non_negative: [(&'static str, f64); 11] = [
             ("max_step_back", self.max_step_back),
+            ("max_line_end_gap", self.max_line_end_gap),
             ("min_partial_ankle_margin", self.min_partial_ankle_margin),
             ("min_double_support_area", self.min_double_support_area),
             ("min_double_support_width", self.min_double_support_width),

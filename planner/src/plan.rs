@@ -7,6 +7,7 @@ use scenario::{support_confidence, FootholdKind, SoleShape, SupportScratch, Terr
 
 use crate::foothold_expectation::{double_support_ok, expect_foothold, Expectation};
 use crate::footstep_search::{goal_feet, FootstepSearch, PathStep};
+use crate::line_alignment::align_path_to_lines;
 use crate::parameters::PlannerParameters;
 use crate::step_reach::check_reach;
 use crate::step_timing::{swing_height, swing_time, transfer_time};
@@ -150,8 +151,18 @@ fn plan_inner(
                 request.first_side,
                 started,
             );
+            let mut path = outcome.steps;
+            align_path_to_lines(
+                &mut path,
+                start_snapped,
+                &start_exp,
+                terrain,
+                &sole,
+                params,
+                &mut scratch,
+            );
             let steps = finalize(
-                &outcome.steps,
+                &path,
                 start_snapped,
                 &start_exp,
                 terrain,

@@ -1,5 +1,9 @@
-//! Whether the swing foot can reach a pose from the stance foot.
+//! Whether the swing foot can reach a pose from the stance foot, and whether the step
+//! fits its double support.
 
+use scenario::FootholdKind;
+
+use crate::foothold_expectation::{double_support_ok, Expectation};
 use crate::parameters::PlannerParameters;
 use crate::types::{FootPose, Side};
 
@@ -51,4 +55,39 @@ pub fn check_reach(
         ));
     }
     Ok(())
+}
+
+/// Why a step does not fit its double support.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Misfit {
+    /// Out of the leg's reach, or too long for a poor stance or a line.
+    Reach,
+    /// The two footholds together are too small to regain balance on.
+    Support,
+}
+
+/// The step of `side` from `lifted` to `to` (expecting `to_exp`) while the other foot
+/// stands at `stance` (expecting `stance_exp`): in reach, short enough when a line or
+/// point is involved, and with a double support large enough.
+pub fn step_fits(
+    stance: &FootPose,
+    stance_exp: &Expectation,
+    lifted: &FootPose,
+    side: Side,
+    to: &FootPose,
+    to_exp: &Expectation,
+    p: &PlannerParameters,
+) -> Result<(), Misfit> {
+    check_reach(stance, side, to, p).map_err(|_| Misfit::Reach)?;
+    let poor = |k| matches!(k, FootholdKind::Line | FootholdKind::Point);
+    let line = |k| k == FootholdKind::Line;
+    let (k_stance, k_new) = (stance_exp.region.kind, to_exp.region.kind);
+    if (poor(k_stance) || poor(k_new)) && stance.relative(to).0 > p.max_poor_step_length + 1e-9
+        || (line(k_stance) || line(k_new))
+            && lifted.distance_xy(to) > p.max_line_swing_length + 1e-9
+    {
+        return Err(Misfit::Reach);
+    }
+    double_support_ok(&stance_exp.polygon_world, &to_exp.polygon_world, p)
+        .map_err(|_| Misfit::Support)
 }

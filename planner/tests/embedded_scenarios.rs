@@ -191,6 +191,14 @@ fn check_step_against_truth(
                 from_ankle <= 0.01 + 1e-9,
                 "{name} step {i}: the edge passes {from_ankle} m from the ankle"
             );
+            // and the edge reaches beside the ankle, or ends at most max_line_end_gap short
+            let len = dx.hypot(dy);
+            let along = -(p[0] * dx + p[1] * dy) / len;
+            let short = (-along).max(along - len).max(0.0);
+            assert!(
+                short <= PlannerParameters::default().max_line_end_gap + 1e-9,
+                "{name} step {i}: the edge ends {short} m short of the ankle"
+            );
         }
         FootholdKind::Full | FootholdKind::Partial | FootholdKind::Point => {
             let area = polygon::area(&f.vertices_sole);
@@ -346,6 +354,60 @@ fn random_lines_land_on_lines() {
     assert!(
         kinds.iter().filter(|k| **k == FootholdKind::Line).count() >= 6,
         "{kinds:?}"
+    );
+}
+
+/// The angle between a sole's x axis and the true edge under it [rad], in [0, π/2].
+fn across_edge(t: &TerrainGeometry, step: &PlannedStep, tol: f64) -> f64 {
+    let pose = SolePose2::new(step.pose.x, step.pose.y, step.pose.yaw);
+    let (p, q) = true_line(t, &pose, step.pose.z, tol).expect("an edge under a line foothold");
+    let a = (q[1] - p[1]).atan2(q[0] - p[0]).abs();
+    a.min(std::f64::consts::PI - a)
+}
+
+#[test]
+fn soles_on_randomly_yawed_stones_run_along_the_edges() {
+    // Before the turn along the line (ten stones, seeds 1 to 8) the soles crossed their
+    // edges by 0.21 rad at the median, 5 of 126 within 0.02 rad: a stance foot then
+    // carries the CoP beside the ankle, whose roll saturates. The rest stay across where
+    // turning them would put a step out of reach.
+    let params = test_params();
+    let mut across = Vec::new();
+    let mut planned = 0;
+    for seed in 1..=8 {
+        let s = scenario::embedded::random_lines(seed)
+            .unwrap()
+            .build()
+            .unwrap();
+        let t = s.geometry();
+        let p = plan(&request_for_scenario(&s, 1).unwrap(), &t, &params);
+        if p.status != PlanStatus::Ok {
+            // Seed 6's stones leave no path whose lines all reach the ankles.
+            println!("seed {seed}: no plan ({:?})", p.status);
+            continue;
+        }
+        planned += 1;
+        for (i, st) in p.steps.iter().enumerate() {
+            check_step_against_truth("random-lines", i, st, &t, params.support.height_tolerance);
+            if st.foothold.kind == FootholdKind::Line {
+                across.push(across_edge(&t, st, params.support.height_tolerance));
+            }
+        }
+    }
+    assert!(planned >= 6, "{planned} of 8 seeds planned");
+    across.sort_by(f64::total_cmp);
+    let median = across[across.len() / 2];
+    let along = across.iter().filter(|a| **a < 0.02).count();
+    println!(
+        "{} line steps: median {median:.3} rad across the edge, {along} within 0.02 rad, worst {:.2}",
+        across.len(),
+        across[across.len() - 1]
+    );
+    assert!(median < 0.02, "median {median} rad across the edge");
+    assert!(
+        along * 2 >= across.len(),
+        "{along} of {} along their edge",
+        across.len()
     );
 }
 
