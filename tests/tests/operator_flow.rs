@@ -102,7 +102,11 @@ fn plan_commit_walk_and_refusals() -> Result<()> {
         mid.y
     );
 
-    // Stale: the same plan again, long after it was made.
+    // Stale: the same plan again, once it is older than the controller allows.
+    let made: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&plan_file)?)?;
+    let made = made["plan"]["utime"].as_i64().context("plan utime")? as f64 * 1e-6;
+    let max_age = controller::walking::plan_check::PlanCheckSettings::default().max_age;
+    s.run_until(made + max_age + 0.5, |_| Ok(()))?;
     s.operator(&["commit", plan_arg])?;
     let t = s.time();
     s.run_until(t + 0.5, |_| Ok(()))?;

@@ -9,7 +9,10 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlanCheckSettings {
-    /// Plans older than this (by their utime against the robot's) are stale [s].
+    /// Plans older than this (by their utime against the robot's) are stale [s]. Above
+    /// the planner's 12 s budget: beside another session on two cores a plan onto
+    /// `random-lines` took 9.4 s and was refused at 5 s. A plan that is old but still
+    /// starts from where the feet are is safe to walk; the start check refuses the rest.
     pub max_age: f64,
     /// The plan's start feet may differ from the current feet by this much [m]...
     pub start_position_tolerance: f64,
@@ -30,7 +33,7 @@ pub struct PlanCheckSettings {
 impl Default for PlanCheckSettings {
     fn default() -> Self {
         Self {
-            max_age: 5.0,
+            max_age: 20.0,
             start_position_tolerance: 0.05,
             start_yaw_tolerance: 10f64.to_radians(),
             max_step_reach: 0.6,
