@@ -477,7 +477,7 @@ impl ControllerCore {
             },
         ];
         if self.walking.is_none() {
-            self.com_height = kin.com.z;
+            self.com_height = kin.com.z - self.settings.walking.com_height_drop;
             self.yaw = mean_yaw(yaw_of(&kin.sole_pose[0]), yaw_of(&kin.sole_pose[1]));
             for f in self.footholds.iter_mut() {
                 f.touchdown(time, None, false);

@@ -124,6 +124,14 @@ pub struct WalkingSettings {
     pub lost_contact_force: f64,
     pub lost_contact_time: f64,
     pub lost_contact_rise: f64,
+    /// How far the CoM is lowered from its standing height when the controller takes
+    /// the robot [m]. The scenarios stand it with the knees nearly straight (0.37 rad);
+    /// a swing leg lifting off near that singularity trailed its trajectory by 5 to 7 cm
+    /// in height, and its toe caught a stone 3 cm ahead (`random-lines` seeds 3 and 4).
+    /// With 0.04 that step cleared and `random-lines` walked 6 to 9 steps against 3 to
+    /// 8, but `lines` fell in 2 of 6 runs and `lines-map-error` in 3 of 6 (0 and 1 of 6
+    /// with 0), so it is 0 unless set.
+    pub com_height_drop: f64,
 }
 
 impl Default for WalkingSettings {
@@ -159,6 +167,7 @@ impl Default for WalkingSettings {
             lost_contact_force: 20.0,
             lost_contact_time: 0.03,
             lost_contact_rise: 0.001,
+            com_height_drop: 0.0,
         }
     }
 }
