@@ -9,8 +9,8 @@
 //!
 //! The turn is made on the found path, step by step, each within the reach of the feet
 //! before and after it. Turning the candidates inside the search instead sent the
-//! lattice steps from a turned stance off the stones, and ten stones took more than the
-//! search's 6 s budget (against 0.3 to 2 s).
+//! lattice steps from a turned stance off the stones: 5 of 8 seeds ran out of the
+//! search's time budget (6 s then; 0.3 to 2 s without the turn).
 
 use scenario::{FootholdKind, SolePose2, SoleShape, SupportScratch, TerrainGeometry};
 
@@ -66,9 +66,8 @@ pub fn aligned_to_line(
         return None;
     }
     let turn = share * across.clamp(lo, hi);
-    // The line's point nearest the ankle, on the line itself: the search puts the ankle
-    // over the line's extension, and a stone ending under the heel then carried the
-    // weight 2 cm behind the ankle and 4 cm beside it (it rolled off, `random-lines`).
+    // The line's point nearest the ankle, on the line itself: the search lets a line end
+    // up to `max_line_end_gap` short of the ankle, and the ankle slides onto it here.
     let d = [b[0] - a[0], b[1] - a[1]];
     let t = (-(a[0] * d[0] + a[1] * d[1]) / (d[0] * d[0] + d[1] * d[1]).max(1e-18)).clamp(0.0, 1.0);
     let hinge = [a[0] + t * d[0], a[1] + t * d[1]];
