@@ -30,8 +30,10 @@ pub enum Command {
     /// live table shows state, health from PROCESS_STATUS, loop rate and
     /// restarts. On a scenario with a goal the launcher requests a plan,
     /// commits it and follows the walk; at the end it writes an LCM log, a
-    /// summary and figures into the run directory. Ctrl-C, `q` or SIGTERM
-    /// stop every process (SIGTERM, then SIGKILL after --kill-timeout).
+    /// summary and figures into the run directory. The session ends when the
+    /// walk or the sim ends, or when the estimator or the controller has no
+    /// restarts left. Ctrl-C, `q` or SIGTERM stop every process (SIGTERM,
+    /// then SIGKILL after --kill-timeout).
     Run(RunArgs),
     /// Watch LCM traffic: channels, types, rates, bandwidth, jitter.
     ///

@@ -72,6 +72,10 @@ pub const DEFAULT_PROCESSES: [&str; 4] = ["sim", "estimator", "controller", "pla
 /// The embedded scenario `run` uses when none is named.
 pub const DEFAULT_SCENARIO: &str = "flat";
 
+/// The processes between the sim and the robot's joints: one of them failing for good
+/// ends the session, as the sim ending does.
+pub const HOLDS_THE_ROBOT: [&str; 2] = ["estimator", "controller"];
+
 /// What the session logger records: everything but the raw 1 kHz sensor and
 /// command streams (GLib regex, anchored by liblcm).
 pub const LOG_CHANNELS: &str = "(?!ATLAS_STATE$|ATLAS_COMMAND$).*";
@@ -267,6 +271,18 @@ pub fn run(lcm_url: &str, args: RunArgs) -> Result<()> {
                     )
             }) {
                 return Ok("the sim ended");
+            }
+            // The estimator or the controller out of restarts leaves the sim waiting for
+            // commands that never come, the robot held by nothing.
+            if session.rows().iter().any(|r| {
+                HOLDS_THE_ROBOT.contains(&r.name.as_str())
+                    && matches!(
+                        r.state,
+                        ProcState::Exited { gave_up: true, .. }
+                            | ProcState::SpawnFailed { gave_up: true, .. }
+                    )
+            }) {
+                return Ok("a process that holds the robot failed for good");
             }
             match &mut bus {
                 Some(b) => b.pump(Duration::from_millis(50), &mut monitor)?,

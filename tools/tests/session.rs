@@ -472,3 +472,39 @@ fn health_and_rate_come_from_process_status() {
     assert!(wait_exit(&mut launcher, Duration::from_secs(10)).success());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_controller_out_of_restarts_ends_the_session() {
+    // The sim would wait for commands forever; the launcher must end by itself.
+    let exe = env!("CARGO_BIN_EXE_foothold");
+    let toml = format!(
+        r#"
+        [[process]]
+        name = "sim"
+        command = "sleep"
+        args = ["300"]
+        [[process]]
+        name = "controller"
+        command = "{exe}"
+        args = ["stand-in", "controller", "--exit-after", "0.3", "--exit-code", "3"]
+        max_restarts = 1
+        backoff_s = 0.1
+    "#
+    );
+    let (mut launcher, rx, dir) = launch(&toml, "gave-up", "1.0");
+    let mut seen = Vec::new();
+    wait_line(
+        &rx,
+        "controller: failed, not restarting (after 1 restarts)",
+        Duration::from_secs(10),
+        &mut seen,
+    );
+    wait_line(
+        &rx,
+        "shutting down (a process that holds the robot failed for good)",
+        Duration::from_secs(5),
+        &mut seen,
+    );
+    assert!(wait_exit(&mut launcher, Duration::from_secs(10)).success());
+    let _ = std::fs::remove_dir_all(&dir);
+}
