@@ -834,7 +834,7 @@ impl Walking {
                 let loaded = feet[s.side.index()].fz > self.settings.touchdown_force;
                 let overrun = t_phase > s.swing_time + self.settings.max_swing_overrun;
                 if (phase >= self.settings.touchdown_min_phase && loaded) || overrun {
-                    touchdown = Some(s);
+                    let mut s = s;
                     // Posts only: a foot rolling onto an edge also unloads and rises
                     // for a moment.
                     self.landing = (s.foothold_kind == FootholdKind::Point).then(|| Landing {
@@ -847,6 +847,16 @@ impl Walking {
                     self.planted[s.side.index()] = feet[s.side.index()].sole_pose;
                     self.footholds[s.side.index()] = s.foothold;
                     self.foothold_kinds[s.side.index()] = s.foothold_kind;
+                    // Landing with the ICP already outside both feet's support (after a
+                    // push), holding the weight back to explore lets it run off: the walk
+                    // goes on, on the expected foothold. Explored, 3 of 12 pushed runs on
+                    // `lines` recovered by lunging and fell at the next edge.
+                    if s.explore && s.foothold_kind != FootholdKind::Unknown {
+                        let ankle_box = self.settings.cmp_ankle_box;
+                        let support = self.support_polygon([true, true], ankle_box);
+                        s.explore = icp.is_none_or(|p| support.contains(&p));
+                    }
+                    touchdown = Some(s);
                     let stop = (self.stop_requested && !self.squaring_up)
                         .then(|| self.stop_action(s.side.other(), &s, false, time, icp));
                     let walk_on = step + 1 < self.steps.len()
@@ -1351,6 +1361,40 @@ mod tests {
         );
         let rest = midpoint(w.planted(), w.footholds(), None);
         assert!((b - rest).norm() < 0.01, "held at {b:?}, not near {rest:?}");
+    }
+
+    /// A landing with the ICP outside both feet (pushed) walks on without exploring;
+    /// the same landing with the ICP between the feet explores.
+    #[test]
+    fn a_landing_with_the_icp_outside_the_feet_walks_on_unexplored() {
+        let landing_phase = |icp: Vector2<f64>| {
+            let mut feet = standing_feet();
+            let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
+            let mut first = step(Side::Left, 0.3, 0.12);
+            first.explore = true;
+            w.start_plan(vec![first, step(Side::Right, 0.3, -0.12)], 0.0);
+            let (dt, mut t) = (1e-3, 0.0);
+            let mut swing_start = None;
+            while t < 4.0 {
+                t += dt;
+                let out = w.step(t, &feet, Some(icp));
+                follow_swing(&mut feet, &out, &mut swing_start, t);
+                if let Some(landed) = out.touchdown {
+                    return (landed.explore, out.phase);
+                }
+            }
+            panic!("no landing");
+        };
+        let (explore, phase) = landing_phase(Vector2::new(0.15, 0.0));
+        assert!(
+            explore && matches!(phase, Phase::Explore { step: 1 }),
+            "{phase:?}"
+        );
+        let (explore, phase) = landing_phase(Vector2::new(0.15, 0.5));
+        assert!(
+            !explore && matches!(phase, Phase::Transfer { step: 1 }),
+            "{phase:?}"
+        );
     }
 
     /// The left foot lands on a line that exploration finds 2 cm to the right of its
