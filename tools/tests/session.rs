@@ -403,6 +403,21 @@ fn sigkill_to_launcher_still_stops_its_children() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A session entry for a stand-in named `name` that fails (exit code 3) `after` s into
+/// each run, with one restart.
+fn crash_looping(name: &str, after: f64) -> String {
+    let exe = env!("CARGO_BIN_EXE_foothold");
+    format!(
+        r#"
+        [[process]]
+        name = "{name}"
+        command = "{exe}"
+        args = ["stand-in", "{name}", "--exit-after", "{after}", "--exit-code", "3"]
+        max_restarts = 1
+        backoff_s = 0.1"#
+    )
+}
+
 #[test]
 fn health_and_rate_come_from_process_status() {
     let exe = env!("CARGO_BIN_EXE_foothold");
@@ -420,13 +435,9 @@ fn health_and_rate_come_from_process_status() {
         name = "silent"
         command = "sleep"
         args = ["300"]
-        [[process]]
-        name = "flaky"
-        command = "{exe}"
-        args = ["stand-in", "flaky", "--exit-after", "0.5", "--exit-code", "3"]
-        max_restarts = 1
-        backoff_s = 0.1
-    "#
+        {flaky}
+    "#,
+        flaky = crash_looping("flaky", 0.5)
     );
     // The launcher gives its children its --lcm-url through LCM_DEFAULT_URL.
     let (mut launcher, rx, dir) = launch(&toml, "health", "1.0");
@@ -476,20 +487,15 @@ fn health_and_rate_come_from_process_status() {
 #[test]
 fn a_controller_out_of_restarts_ends_the_session() {
     // The sim would wait for commands forever; the launcher must end by itself.
-    let exe = env!("CARGO_BIN_EXE_foothold");
     let toml = format!(
         r#"
         [[process]]
         name = "sim"
         command = "sleep"
         args = ["300"]
-        [[process]]
-        name = "controller"
-        command = "{exe}"
-        args = ["stand-in", "controller", "--exit-after", "0.3", "--exit-code", "3"]
-        max_restarts = 1
-        backoff_s = 0.1
-    "#
+        {controller}
+    "#,
+        controller = crash_looping("controller", 0.3)
     );
     let (mut launcher, rx, dir) = launch(&toml, "gave-up", "1.0");
     let mut seen = Vec::new();

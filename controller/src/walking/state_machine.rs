@@ -1308,15 +1308,21 @@ mod tests {
         assert!(end.icp.icp_velocity.norm() < 1e-9);
     }
 
-    /// A step that asks for exploration: after its touchdown the weight holds part way
-    /// onto the new foot until the explorer says it is done, and only then shifts.
-    #[test]
-    fn an_exploring_touchdown_holds_until_exploration_ends() {
-        let mut feet = standing_feet();
+    /// Standing feet and a walk of two steps, the first (left, 0.3 m) to be explored.
+    fn walking_onto_an_explored_step() -> (Walking, [FootSense; 2]) {
+        let feet = standing_feet();
         let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
         let mut first = step(Side::Left, 0.3, 0.12);
         first.explore = true;
         w.start_plan(vec![first, step(Side::Right, 0.3, -0.12)], 0.0);
+        (w, feet)
+    }
+
+    /// A step that asks for exploration: after its touchdown the weight holds part way
+    /// onto the new foot until the explorer says it is done, and only then shifts.
+    #[test]
+    fn an_exploring_touchdown_holds_until_exploration_ends() {
+        let (mut w, mut feet) = walking_onto_an_explored_step();
         let (dt, mut t) = (1e-3, 0.0);
         let mut swing_start = None;
         let mut landed = None;
@@ -1368,11 +1374,7 @@ mod tests {
     #[test]
     fn a_landing_with_the_icp_outside_the_feet_walks_on_unexplored() {
         let landing_phase = |icp: Vector2<f64>| {
-            let mut feet = standing_feet();
-            let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
-            let mut first = step(Side::Left, 0.3, 0.12);
-            first.explore = true;
-            w.start_plan(vec![first, step(Side::Right, 0.3, -0.12)], 0.0);
+            let (mut w, mut feet) = walking_onto_an_explored_step();
             let (dt, mut t) = (1e-3, 0.0);
             let mut swing_start = None;
             while t < 4.0 {
