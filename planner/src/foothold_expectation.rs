@@ -100,13 +100,7 @@ fn hinge_from_ankle(region: &SupportRegion) -> Option<Point2> {
     match region.kind {
         FootholdKind::Line => {
             let [a, b] = region.line_sole?;
-            let d = [b[0] - a[0], b[1] - a[1]];
-            let l2 = d[0] * d[0] + d[1] * d[1];
-            if l2 < 1e-18 {
-                return Some(a);
-            }
-            let t = -(a[0] * d[0] + a[1] * d[1]) / l2;
-            Some([a[0] + t * d[0], a[1] + t * d[1]])
+            Some(beside_the_ankle(a, b).0)
         }
         FootholdKind::Point if !region.polygon_sole.is_empty() => {
             Some(polygon::centroid(&region.polygon_sole))
@@ -122,14 +116,24 @@ fn line_end_gap(region: &SupportRegion) -> Option<f64> {
         return None;
     }
     let [a, b] = region.line_sole?;
-    let d = [b[0] - a[0], b[1] - a[1]];
-    let len = d[0].hypot(d[1]);
-    if len < 1e-9 {
+    if (b[0] - a[0]).hypot(b[1] - a[1]) < 1e-9 {
         return Some(a[0].hypot(a[1]));
     }
-    // Where the ankle projects onto the line, in metres from `a` towards `b`.
-    let s = -(a[0] * d[0] + a[1] * d[1]) / len;
-    Some((-s).max(s - len).max(0.0))
+    let (foot, on_segment) = beside_the_ankle(a, b);
+    Some((foot[0] - on_segment[0]).hypot(foot[1] - on_segment[1]))
+}
+
+/// Where the ankle (the sole origin) projects onto the line through `a` and `b`, and the
+/// point of the segment `a`-`b` nearest it (the same point when it projects between).
+pub(crate) fn beside_the_ankle(a: Point2, b: Point2) -> (Point2, Point2) {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let l2 = d[0] * d[0] + d[1] * d[1];
+    if l2 < 1e-18 {
+        return (a, a);
+    }
+    let t = -(a[0] * d[0] + a[1] * d[1]) / l2;
+    let at = |t: f64| [a[0] + t * d[0], a[1] + t * d[1]];
+    (at(t), at(t.clamp(0.0, 1.0)))
 }
 
 /// Judges an already computed region.

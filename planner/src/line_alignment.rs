@@ -14,7 +14,7 @@
 
 use scenario::{FootholdKind, SolePose2, SoleShape, SupportScratch, TerrainGeometry};
 
-use crate::foothold_expectation::{expect_foothold, Expectation};
+use crate::foothold_expectation::{beside_the_ankle, expect_foothold, Expectation};
 use crate::footstep_search::PathStep;
 use crate::parameters::PlannerParameters;
 use crate::step_reach::step_fits;
@@ -68,9 +68,7 @@ pub fn aligned_to_line(
     let turn = share * across.clamp(lo, hi);
     // The line's point nearest the ankle, on the line itself: the search lets a line end
     // up to `max_line_end_gap` short of the ankle, and the ankle slides onto it here.
-    let d = [b[0] - a[0], b[1] - a[1]];
-    let t = (-(a[0] * d[0] + a[1] * d[1]) / (d[0] * d[0] + d[1] * d[1]).max(1e-18)).clamp(0.0, 1.0);
-    let hinge = [a[0] + t * d[0], a[1] + t * d[1]];
+    let hinge = beside_the_ankle(a, b).1;
     if turn.abs() < ALIGNED_TOLERANCE && hinge[0].hypot(hinge[1]) < ON_LINE_TOLERANCE {
         return None;
     }
@@ -118,10 +116,9 @@ fn turned_step(
     let (stance, stance_exp, lifted) = (&feet[o], &feet_exp[o], &feet[s]);
     let (next, after) = (path.get(i + 1), path.get(i + 2));
     let max_turn = p.max_step_yaw - 1e-6;
-    let mut limits = vec![(stance.yaw, max_turn)];
-    if let Some(n) = next {
-        limits.push((n.pose.yaw, max_turn));
-    }
+    // Within reach of the stance foot and of the next step (the stance again at the end).
+    let next_yaw = next.map_or(stance.yaw, |n| n.pose.yaw);
+    let limits = [(stance.yaw, max_turn), (next_yaw, max_turn)];
     for share in TURN_SHARES {
         let Some(along) = aligned_to_line(&step.expectation, &step.pose.plane(), &limits, share)
         else {
