@@ -214,6 +214,23 @@ impl ConvexPolygon {
         cut
     }
 
+    /// The part of the polygon whose projection onto `direction`, measured from `point`,
+    /// lies within [lo, hi]: the strip between two lines across `direction`.
+    pub fn clipped_along(
+        &self,
+        point: &Vector2<f64>,
+        direction: &Vector2<f64>,
+        lo: f64,
+        hi: f64,
+    ) -> Self {
+        let Some(d) = direction.try_normalize(1e-12) else {
+            return *self;
+        };
+        // left of (d.y, -d.x) is +d, left of (-d.y, d.x) is -d
+        self.clip_left_of(&(point + d * lo), &Vector2::new(d.y, -d.x))
+            .clip_left_of(&(point + d * hi), &Vector2::new(-d.y, d.x))
+    }
+
     /// The polygon moved inwards by `margin` [m]; shrinks towards the centroid and never
     /// inverts (a polygon thinner than 2·margin collapses to its centroid).
     pub fn shrunk(&self, margin: f64) -> Self {
@@ -284,6 +301,26 @@ mod tests {
         assert!((xs[0] - 0.0).abs() < 1e-12 && (xs[1] - 1.0).abs() < 1e-12);
         assert!(c.vertices().iter().all(|p| (p.y - 0.25).abs() < 1e-12));
         assert!(square().chord(&v(0.5, 2.0), &v(1.0, 0.0)).is_empty());
+    }
+
+    #[test]
+    fn clipping_along_a_direction_keeps_the_strip_between_its_bounds() {
+        let c = square().chord(&v(0.5, 0.25), &v(1.0, 0.0));
+        let part = c.clipped_along(&v(0.5, 0.25), &v(-2.0, 0.0), -0.1, 0.3);
+        let mut xs: Vec<f64> = part.vertices().iter().map(|p| p.x).collect();
+        xs.sort_by(f64::total_cmp);
+        assert_eq!(xs.len(), 2);
+        // along -x from x = 0.5: from 0.6 back to 0.2
+        assert!(
+            (xs[0] - 0.2).abs() < 1e-12 && (xs[1] - 0.6).abs() < 1e-12,
+            "{xs:?}"
+        );
+        let diagonal = square().clipped_along(&v(0.0, 0.0), &v(1.0, 1.0), 0.0, 0.5_f64.sqrt());
+        // the half of the square below x + y = 1
+        assert!((diagonal.area() - 0.5).abs() < 1e-12);
+        assert!(c
+            .clipped_along(&v(0.5, 0.25), &v(1.0, 0.0), 0.6, 0.9)
+            .is_empty());
     }
 
     #[test]

@@ -363,7 +363,8 @@ impl FootholdEstimator {
         d
     }
 
-    /// On an expected line, replace the foothold by the fitted line's chord of the sole;
+    /// On an expected line, replace the foothold by the fitted line's chord of the sole,
+    /// as far along it as the foothold and the CoP went;
     /// where nothing was expected, do so when the CoP history is a line. On an expected
     /// point, the foothold is where the CoP was (its hull): the post is there, wherever
     /// the foot landed on it.
@@ -388,7 +389,21 @@ impl FootholdEstimator {
             _ => return,
         }
         self.line = Some(fit);
-        let chord = self.full_sole.chord(&fit.point, &fit.direction);
+        // The fit says where the line runs, not how far: it keeps the ends of the foothold
+        // so far (an expected line's, or the cropped sole's), and wherever the CoP has
+        // been. Taken across the whole sole, a stone ending under the ankle became a line
+        // to the toe, and the foot tipped over the stone's end (`random-lines`).
+        let mut lo = f64::INFINITY;
+        let mut hi = f64::NEG_INFINITY;
+        for p in self.foothold.vertices().iter().chain(&buf[..n]) {
+            let s = (p - fit.point).dot(&fit.direction);
+            lo = lo.min(s);
+            hi = hi.max(s);
+        }
+        let chord = self
+            .full_sole
+            .chord(&fit.point, &fit.direction)
+            .clipped_along(&fit.point, &fit.direction, lo, hi);
         if !chord.is_empty() {
             self.foothold = chord;
         }
@@ -503,6 +518,38 @@ mod tests {
         let moved = moved.expect("the line never moved");
         assert!(moved < 0.2, "the line moved only at {moved:.3} s");
         assert_fitted_to_ridge(&est, t, 0.01);
+    }
+
+    /// A line expected from the heel to the ankle, where the stone ends: the fit keeps
+    /// that end. (It had been the sole's whole chord, out to the toe.)
+    #[test]
+    fn a_line_ending_under_the_ankle_keeps_its_end() {
+        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
+        let ridge_y = 0.01;
+        let expected = sole()
+            .chord(&Vector2::new(0.0, ridge_y), &Vector2::new(1.0, 0.0))
+            .clipped_along(&Vector2::zeros(), &Vector2::new(1.0, 0.0), -1.0, 0.0);
+        est.touchdown(0.0, Some((&expected, FootholdKind::Line)), true);
+        let (t, _) = explore_with(&mut est, |t, cop_desired| {
+            let wobble = 2e-4 * (t * 50.0).sin();
+            (
+                Vector2::new(cop_desired.x.clamp(-0.09, 0.0), ridge_y + wobble),
+                0.0,
+            )
+        });
+        assert_eq!(est.phase(t), ExplorationPhase::Done);
+        assert!(est.fitted_line().is_some(), "no line was fitted");
+        let xs: Vec<f64> = est.foothold().vertices().iter().map(|v| v.x).collect();
+        assert_eq!(xs.len(), 2);
+        let (lo, hi) = (xs[0].min(xs[1]), xs[0].max(xs[1]));
+        assert!(
+            hi < 0.002,
+            "the line reaches {hi:.3} m, past the stone's end at 0"
+        );
+        assert!(
+            lo < -0.085,
+            "the line starts at {lo:.3} m, short of the heel"
+        );
     }
 
     /// Nothing expected, a ridge under the sole: the crops and the CoP history make it a
