@@ -9,6 +9,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::balance::cmp_law::{CmpLaw, CmpLawInput, CmpLawSettings};
+use crate::balance::com_height::{steps_up, ComHeight};
 use crate::balance::lunging::{Lunging, LungingSettings};
 use crate::foothold::{FootMeasurement, FootholdEstimator, FootholdEstimatorSettings};
 use crate::polygon::{ConvexPolygon, MAX_VERTICES};
@@ -195,7 +196,7 @@ pub struct ControllerCore {
     walking: Option<Walking>,
     footholds: [FootholdEstimator; 2],
     full_sole: ConvexPolygon,
-    com_height: f64,
+    com_height: ComHeight,
     yaw: f64,
     mode: Mode,
     failed_ticks: u32,
@@ -293,7 +294,7 @@ impl ControllerCore {
                 FootholdEstimator::new(FootholdEstimatorSettings::default(), sole),
             ],
             full_sole: sole,
-            com_height: 0.0,
+            com_height: ComHeight::new(0.0, 0.0, 0.0),
             yaw: 0.0,
             mode: Mode::Active,
             failed_ticks: 0,
@@ -477,7 +478,9 @@ impl ControllerCore {
             },
         ];
         if self.walking.is_none() {
-            self.com_height = kin.com.z - self.settings.walking.com_height_drop;
+            let feet_z = 0.5 * (kin.sole_pose[0].translation.z + kin.sole_pose[1].translation.z);
+            self.com_height =
+                ComHeight::new(kin.com.z, feet_z, self.settings.walking.com_height_drop);
             self.yaw = mean_yaw(yaw_of(&kin.sole_pose[0]), yaw_of(&kin.sole_pose[1]));
             for f in self.footholds.iter_mut() {
                 f.touchdown(time, None, false);
@@ -604,6 +607,30 @@ impl ControllerCore {
                 UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_of(&walking.planted()[side]))
             })
         });
+        let lowest_support = (0..2)
+            .filter(|&side| out.in_contact[side])
+            .map(|side| kin.sole_pose[side].translation.z)
+            .reduce(f64::min);
+        // The reserve is kept on a walk that steps up from where the robot stood: kept on
+        // every walk, flat walks fell (6 of 6 runs) with the trailing leg stretched straight
+        // behind on 0.38 m steps; kept only while a step up was among the next two steps,
+        // the height changes during the first steps onto the stones made `random-lines`
+        // fall sooner (3 to 11 steps of 21 to 24).
+        let reserve = if steps_up(
+            self.com_height.feet_z(),
+            walking.steps().iter().map(|s| s.sole_pose.translation.z),
+            self.settings.walking.com_height_step_up,
+        ) {
+            self.settings.walking.com_height_reserve
+        } else {
+            0.0
+        };
+        let com_height = self.com_height.update(
+            dt,
+            lowest_support,
+            reserve,
+            self.settings.walking.com_height_time_constant,
+        );
         let desired = WholeBodyDesired {
             in_contact: out.in_contact,
             contact_points_sole: contact_points,
@@ -620,7 +647,7 @@ impl ControllerCore {
             } else {
                 MomentumWeight::Normal
             },
-            com_height: self.com_height,
+            com_height,
             yaw: self.yaw,
         };
         let wb = self.whole_body.solve(state, &desired)?;

@@ -1,10 +1,12 @@
-//! Balance: the ICP reference from upcoming footsteps and the CMP feedback law
-//! (paper §IV; DESIGN §4).
+//! Balance: the ICP reference from upcoming footsteps, the CMP feedback law (paper §IV;
+//! DESIGN §4) and the CoM height set-point.
 
 pub mod cmp_law;
+pub mod com_height;
 pub mod icp_plan;
 pub mod lunging;
 
 pub use cmp_law::{CmpLaw, CmpLawSettings};
+pub use com_height::ComHeight;
 pub use icp_plan::{CmpSegment, IcpPlan, IcpReference};
 pub use lunging::{Lunging, LungingSettings};

@@ -125,13 +125,22 @@ pub struct WalkingSettings {
     pub lost_contact_time: f64,
     pub lost_contact_rise: f64,
     /// How far the CoM is lowered from its standing height when the controller takes
-    /// the robot [m]. The scenarios stand it with the knees nearly straight (0.37 rad);
-    /// a swing leg lifting off near that singularity trailed its trajectory by 5 to 7 cm
-    /// in height, and its toe caught a stone 3 cm ahead (`random-lines` seeds 3 and 4).
-    /// With 0.04 that step cleared and `random-lines` walked 6 to 9 steps against 3 to
-    /// 8, but `lines` fell in 2 of 6 runs and `lines-map-error` in 3 of 6 (0 and 1 of 6
-    /// with 0), so it is 0 unless set.
+    /// the robot [m], everywhere. With 0.04 `lines-map-error` fell in 3 of 6 runs in
+    /// session 9 and 4 of 6 in session 10 (1 and 0 of 6 with 0); see `com_height_reserve`.
     pub com_height_drop: f64,
+    /// On a walk with a step up (`com_height_step_up`), the CoM is kept at least this much lower
+    /// above the lowest foot in contact than it stood above its feet [m]
+    /// (`balance::com_height`). The scenarios stand the robot with its knees nearly
+    /// straight (0.37 rad, 1.4 cm short of full stretch): on the platform before the
+    /// first stone a stance knee reached its 0 rad limit and chattered, and a swing leg
+    /// lifting off trailed its trajectory by 5 to 7 cm and caught the stone with its toe.
+    /// On the stones, 8 cm up, the standing height is already lower.
+    pub com_height_reserve: f64,
+    /// How much higher than the feet the robot stood on a planned sole is for a step up
+    /// [m].
+    pub com_height_step_up: f64,
+    /// Time constant of the set-point's lag [s].
+    pub com_height_time_constant: f64,
 }
 
 impl Default for WalkingSettings {
@@ -168,6 +177,9 @@ impl Default for WalkingSettings {
             lost_contact_time: 0.03,
             lost_contact_rise: 0.001,
             com_height_drop: 0.0,
+            com_height_reserve: 0.04,
+            com_height_step_up: 0.03,
+            com_height_time_constant: 0.2,
         }
     }
 }
