@@ -197,6 +197,8 @@ pub struct ControllerCore {
     footholds: [FootholdEstimator; 2],
     full_sole: ConvexPolygon,
     com_height: ComHeight,
+    /// A foot has stood on ground higher than the start (`com_height_reserve` is over).
+    stepped_up: bool,
     yaw: f64,
     mode: Mode,
     failed_ticks: u32,
@@ -295,6 +297,7 @@ impl ControllerCore {
             ],
             full_sole: sole,
             com_height: ComHeight::new(0.0, 0.0, 0.0),
+            stepped_up: false,
             yaw: 0.0,
             mode: Mode::Active,
             failed_ticks: 0,
@@ -481,6 +484,7 @@ impl ControllerCore {
             let feet_z = 0.5 * (kin.sole_pose[0].translation.z + kin.sole_pose[1].translation.z);
             self.com_height =
                 ComHeight::new(kin.com.z, feet_z, self.settings.walking.com_height_drop);
+            self.stepped_up = false;
             self.yaw = mean_yaw(yaw_of(&kin.sole_pose[0]), yaw_of(&kin.sole_pose[1]));
             for f in self.footholds.iter_mut() {
                 f.touchdown(time, None, false);
@@ -611,16 +615,27 @@ impl ControllerCore {
             .filter(|&side| out.in_contact[side])
             .map(|side| kin.sole_pose[side].translation.z)
             .reduce(f64::min);
-        // The reserve is kept on a walk that steps up from where the robot stood: kept on
-        // every walk, flat walks fell (6 of 6 runs) with the trailing leg stretched straight
-        // behind on 0.38 m steps; kept only while a step up was among the next two steps,
-        // the height changes during the first steps onto the stones made `random-lines`
-        // fall sooner (3 to 11 steps of 21 to 24).
-        let reserve = if steps_up(
-            self.com_height.feet_z(),
-            walking.steps().iter().map(|s| s.sole_pose.translation.z),
-            self.settings.walking.com_height_step_up,
-        ) {
+        // The reserve is kept on a walk that steps up from where the robot stood, until a
+        // foot first stands on the higher ground. Kept on every walk, flat walks fell (6 of
+        // 6 runs) with the trailing leg stretched straight behind on 0.38 m steps; kept
+        // only while a step up was among the next two steps, `random-lines` fell sooner
+        // (3 to 11 of 21 to 24 steps); kept while any support foot was on the start
+        // platform, the pushed walks on `lines` recovered less often (5 of 10, against
+        // 8 of 8 without the reserve and 7 of 8 with this rule).
+        let step_up = self.settings.walking.com_height_step_up;
+        let highest_support = (0..2)
+            .filter(|&side| out.in_contact[side])
+            .map(|side| kin.sole_pose[side].translation.z)
+            .reduce(f64::max);
+        if highest_support.is_some_and(|z| z - self.com_height.feet_z() > step_up) {
+            self.stepped_up = true;
+        }
+        let reserve = if !self.stepped_up
+            && steps_up(
+                self.com_height.feet_z(),
+                walking.steps().iter().map(|s| s.sole_pose.translation.z),
+                step_up,
+            ) {
             self.settings.walking.com_height_reserve
         } else {
             0.0

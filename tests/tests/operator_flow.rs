@@ -226,30 +226,34 @@ fn ensure_side_by_side(s: &Session) -> Result<()> {
 /// by side, with at most two more swings.
 #[test]
 fn stops_anywhere_in_the_stride_end_standing_square() -> Result<()> {
-    // Seconds after the commit: the walk starts about 1.1 s in, the weight shift onto
-    // the left foot's first step ends at about 2.1 s and the next swing lands at 2.8 s.
-    for after_commit in [2.0, 2.15, 2.5, 3.05] {
+    // Seconds after the plan's acceptance, when the walk starts: the weight shift onto
+    // the left foot's first step ends at about 1.0 s and the next swing lands at 1.7 s.
+    // (Counted from the commit tool's return they were 1.1 s later, on an idle machine:
+    // the session's time is behind the sim's by however long the tool took, and in a
+    // loaded full suite a stop meant for the first weight shift came after a swing.)
+    for after_acceptance in [0.9, 1.05, 1.4, 1.95] {
         let mut s = Session::start_with("flat", 40.0, &[], true)?;
         s.wait_standing(1.0)?;
-        let plan = plan_to_file(&s, &format!("anywhere{after_commit}"))?;
+        let plan = plan_to_file(&s, &format!("anywhere{after_acceptance}"))?;
         s.operator(&["commit", plan.to_str().context("temp path is UTF-8")?])?;
+        run_until_accepted(&mut s, 1)?;
         let mut last_state = String::new();
         let t = s.time();
-        let swings = run_counting_swings(&mut s, t + after_commit, &mut last_state)?;
+        let swings = run_counting_swings(&mut s, t + after_acceptance, &mut last_state)?;
         let phase = last_state.clone();
         s.stop_walking()?;
         let stop_time = s.time();
         let starts = run_timing_swings(&mut s, stop_time + 5.0, &mut last_state)?;
         let after = starts.iter().filter(|t| **t > stop_time + 0.02).count();
         eprintln!(
-            "stop {after_commit} s after the commit, in {phase}, after {swings} swings; \
+            "stop {after_acceptance} s after the plan was accepted, in {phase}, after {swings} swings; \
              {after} more"
         );
         let st = s.status.clone().context("no status")?;
-        ensure!(!s.fell, "stop at {after_commit} s: the robot fell");
+        ensure!(!s.fell, "stop at {after_acceptance} s: the robot fell");
         ensure!(
             st.state_name == "standing" && after <= 2,
-            "stop at {after_commit} s: {} with {after} swings after the stop",
+            "stop at {after_acceptance} s: {} with {after} swings after the stop",
             st.state_name
         );
         ensure_side_by_side(&s)?;

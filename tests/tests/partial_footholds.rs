@@ -295,8 +295,8 @@ fn edges_nobody_knew_of_are_found_by_exploration() -> Result<()> {
 /// stopped); with it 4 of 4.
 #[test]
 #[ignore = "issue 7 (d) is not reliable yet: pushed 0.05 s into the swing, 18 of 22 runs \
-            recovered by lunging and walked on; in 4 the landing alone recovered (no \
-            lunge), none fell. Run it with --ignored"]
+            recovered by lunging and walked on in session 9 (4 without a lunge), 7 of 8 \
+            in session 10 (1 fell). Run it with --ignored"]
 fn a_lateral_push_on_a_line_stance_is_recovered_by_lunging() -> Result<()> {
     let force: f64 = std::env::var("FOOTHOLD_PUSH_N").map_or(Ok(150.0), |v| v.parse())?;
     // Later in the 0.44 s swing the ICP error stays under the lunge threshold

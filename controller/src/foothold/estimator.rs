@@ -38,6 +38,11 @@ pub struct FootholdEstimatorSettings {
     /// foothold is that line [m].
     pub line_max_residual: f64,
     pub line_min_length: f64,
+    /// A fitted line keeps the foothold's ends along it, except an end this close to the
+    /// sole's own, which goes out to the sole's [m]: the planner's sole ends at the main
+    /// collision box (0.137 m), this one at the toe (0.1725 m), which also bears on an
+    /// edge once the foot pitches 0.03°.
+    pub line_end_to_sole_end: f64,
     /// Below this normal force the measured CoP is meaningless [N].
     pub min_force: f64,
 }
@@ -54,6 +59,7 @@ impl Default for FootholdEstimatorSettings {
             line_fit_decay: 0.999,
             line_max_residual: 0.003,
             line_min_length: 0.06,
+            line_end_to_sole_end: 0.04,
             min_force: 30.0,
         }
     }
@@ -400,12 +406,21 @@ impl FootholdEstimator {
             lo = lo.min(s);
             hi = hi.max(s);
         }
-        let chord = self
-            .full_sole
-            .chord(&fit.point, &fit.direction)
-            .clipped_along(&fit.point, &fit.direction, lo, hi);
-        if !chord.is_empty() {
-            self.foothold = chord;
+        let chord = self.full_sole.chord(&fit.point, &fit.direction);
+        let along = |p: &Vector2<f64>| (p - fit.point).dot(&fit.direction);
+        let tolerance = self.settings.line_end_to_sole_end;
+        for p in chord.vertices() {
+            let s = along(p);
+            if s < lo && s > lo - tolerance {
+                lo = s;
+            }
+            if s > hi && s < hi + tolerance {
+                hi = s;
+            }
+        }
+        let line = chord.clipped_along(&fit.point, &fit.direction, lo, hi);
+        if !line.is_empty() {
+            self.foothold = line;
         }
     }
 }
@@ -549,6 +564,36 @@ mod tests {
         assert!(
             lo < -0.085,
             "the line starts at {lo:.3} m, short of the heel"
+        );
+    }
+
+    /// A line expected out to the planner's sole end (0.137 m), on a ridge the whole sole
+    /// rests on: the fit takes it out to this sole's toe (0.1725 m), as the real foot bears
+    /// on an edge there.
+    #[test]
+    fn a_line_ending_near_the_sole_end_goes_out_to_it() {
+        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
+        let ridge_y = 0.01;
+        let expected = sole()
+            .chord(&Vector2::new(0.0, ridge_y), &Vector2::new(1.0, 0.0))
+            .clipped_along(&Vector2::zeros(), &Vector2::new(1.0, 0.0), -1.0, 0.137);
+        est.touchdown(0.0, Some((&expected, FootholdKind::Line)), true);
+        let (t, _) = explore_on_ridge(&mut est, ridge_y);
+        assert_eq!(est.phase(t), ExplorationPhase::Done);
+        let hi = est
+            .foothold()
+            .vertices()
+            .iter()
+            .map(|v| v.x)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let toe = sole()
+            .vertices()
+            .iter()
+            .map(|v| v.x)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            (hi - toe).abs() < 1e-6,
+            "the line ends at {hi:.4} m, the toe is at {toe:.4} m"
         );
     }
 

@@ -128,13 +128,13 @@ pub struct WalkingSettings {
     /// the robot [m], everywhere. With 0.04 `lines-map-error` fell in 3 of 6 runs in
     /// session 9 and 4 of 6 in session 10 (1 and 0 of 6 with 0); see `com_height_reserve`.
     pub com_height_drop: f64,
-    /// On a walk with a step up (`com_height_step_up`), the CoM is kept at least this much lower
-    /// above the lowest foot in contact than it stood above its feet [m]
-    /// (`balance::com_height`). The scenarios stand the robot with its knees nearly
-    /// straight (0.37 rad, 1.4 cm short of full stretch): on the platform before the
-    /// first stone a stance knee reached its 0 rad limit and chattered, and a swing leg
-    /// lifting off trailed its trajectory by 5 to 7 cm and caught the stone with its toe.
-    /// On the stones, 8 cm up, the standing height is already lower.
+    /// On a walk with a step up (`com_height_step_up`), until a foot first stands on the
+    /// higher ground, the CoM is kept at least this much lower above the lowest foot in
+    /// contact than it stood above its feet [m] (`balance::com_height`). The scenarios
+    /// stand the robot with its knees nearly straight (0.37 rad, 1.4 cm short of full
+    /// stretch): on the platform before the first stone a stance knee reached its 0 rad
+    /// limit and chattered, and a swing leg lifting off trailed its trajectory by 5 to 7
+    /// cm and caught the stone with its toe.
     pub com_height_reserve: f64,
     /// How much higher than the feet the robot stood on a planned sole is for a step up
     /// [m].
