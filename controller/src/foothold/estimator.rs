@@ -535,16 +535,39 @@ mod tests {
         assert_fitted_to_ridge(&est, t, 0.01);
     }
 
+    /// An expected line along x at `ridge_y`, from the heel to `end_x`.
+    fn line_along_x_to(ridge_y: f64, end_x: f64) -> ConvexPolygon {
+        let x = Vector2::new(1.0, 0.0);
+        sole().chord(&Vector2::new(0.0, ridge_y), &x).clipped_along(
+            &Vector2::zeros(),
+            &x,
+            -1.0,
+            end_x,
+        )
+    }
+
+    /// An estimator that has just touched down on `expected`, a line, and explores it.
+    fn exploring_line(expected: &ConvexPolygon) -> FootholdEstimator {
+        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
+        est.touchdown(0.0, Some((expected, FootholdKind::Line)), true);
+        est
+    }
+
+    /// The smallest and largest x of a polygon's vertices.
+    fn x_extent(p: &ConvexPolygon) -> (f64, f64) {
+        p.vertices()
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v.x), hi.max(v.x))
+            })
+    }
+
     /// A line expected from the heel to the ankle, where the stone ends: the fit keeps
     /// that end. (It had been the sole's whole chord, out to the toe.)
     #[test]
     fn a_line_ending_under_the_ankle_keeps_its_end() {
-        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
         let ridge_y = 0.01;
-        let expected = sole()
-            .chord(&Vector2::new(0.0, ridge_y), &Vector2::new(1.0, 0.0))
-            .clipped_along(&Vector2::zeros(), &Vector2::new(1.0, 0.0), -1.0, 0.0);
-        est.touchdown(0.0, Some((&expected, FootholdKind::Line)), true);
+        let mut est = exploring_line(&line_along_x_to(ridge_y, 0.0));
         let (t, _) = explore_with(&mut est, |t, cop_desired| {
             let wobble = 2e-4 * (t * 50.0).sin();
             (
@@ -554,9 +577,8 @@ mod tests {
         });
         assert_eq!(est.phase(t), ExplorationPhase::Done);
         assert!(est.fitted_line().is_some(), "no line was fitted");
-        let xs: Vec<f64> = est.foothold().vertices().iter().map(|v| v.x).collect();
-        assert_eq!(xs.len(), 2);
-        let (lo, hi) = (xs[0].min(xs[1]), xs[0].max(xs[1]));
+        assert_eq!(est.foothold().len(), 2);
+        let (lo, hi) = x_extent(est.foothold());
         assert!(
             hi < 0.002,
             "the line reaches {hi:.3} m, past the stone's end at 0"
@@ -572,25 +594,12 @@ mod tests {
     /// on an edge there.
     #[test]
     fn a_line_ending_near_the_sole_end_goes_out_to_it() {
-        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
         let ridge_y = 0.01;
-        let expected = sole()
-            .chord(&Vector2::new(0.0, ridge_y), &Vector2::new(1.0, 0.0))
-            .clipped_along(&Vector2::zeros(), &Vector2::new(1.0, 0.0), -1.0, 0.137);
-        est.touchdown(0.0, Some((&expected, FootholdKind::Line)), true);
+        let mut est = exploring_line(&line_along_x_to(ridge_y, 0.137));
         let (t, _) = explore_on_ridge(&mut est, ridge_y);
         assert_eq!(est.phase(t), ExplorationPhase::Done);
-        let hi = est
-            .foothold()
-            .vertices()
-            .iter()
-            .map(|v| v.x)
-            .fold(f64::NEG_INFINITY, f64::max);
-        let toe = sole()
-            .vertices()
-            .iter()
-            .map(|v| v.x)
-            .fold(f64::NEG_INFINITY, f64::max);
+        let (_, hi) = x_extent(est.foothold());
+        let (_, toe) = x_extent(&sole());
         assert!(
             (hi - toe).abs() < 1e-6,
             "the line ends at {hi:.4} m, the toe is at {toe:.4} m"
