@@ -9,7 +9,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::balance::cmp_law::{CmpLaw, CmpLawInput, CmpLawSettings};
-use crate::balance::com_height::{steps_up, ComHeight};
+use crate::balance::com_height::{ComHeight, ComHeightSettings};
 use crate::balance::lunging::{Lunging, LungingSettings};
 use crate::foothold::{FootMeasurement, FootholdEstimator, FootholdEstimatorSettings};
 use crate::polygon::{ConvexPolygon, MAX_VERTICES};
@@ -197,8 +197,6 @@ pub struct ControllerCore {
     footholds: [FootholdEstimator; 2],
     full_sole: ConvexPolygon,
     com_height: ComHeight,
-    /// A foot has stood on ground higher than the start (`com_height_reserve` is over).
-    stepped_up: bool,
     yaw: f64,
     mode: Mode,
     failed_ticks: u32,
@@ -297,7 +295,6 @@ impl ControllerCore {
             ],
             full_sole: sole,
             com_height: ComHeight::new(0.0, 0.0, 0.0),
-            stepped_up: false,
             yaw: 0.0,
             mode: Mode::Active,
             failed_ticks: 0,
@@ -484,7 +481,6 @@ impl ControllerCore {
             let feet_z = 0.5 * (kin.sole_pose[0].translation.z + kin.sole_pose[1].translation.z);
             self.com_height =
                 ComHeight::new(kin.com.z, feet_z, self.settings.walking.com_height_drop);
-            self.stepped_up = false;
             self.yaw = mean_yaw(yaw_of(&kin.sole_pose[0]), yaw_of(&kin.sole_pose[1]));
             for f in self.footholds.iter_mut() {
                 f.touchdown(time, None, false);
@@ -611,40 +607,28 @@ impl ControllerCore {
                 UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_of(&walking.planted()[side]))
             })
         });
-        let lowest_support = (0..2)
+        let support_z = (0..2)
             .filter(|&side| out.in_contact[side])
             .map(|side| kin.sole_pose[side].translation.z)
-            .reduce(f64::min);
-        // The reserve is kept on a walk that steps up from where the robot stood, until a
-        // foot first stands on the higher ground. Kept on every walk, flat walks fell (6 of
-        // 6 runs) with the trailing leg stretched straight behind on 0.38 m steps; kept
-        // only while a step up was among the next two steps, `random-lines` fell sooner
-        // (3 to 11 of 21 to 24 steps); kept while any support foot was on the start
-        // platform, the pushed walks on `lines` recovered less often (5 of 10, against
-        // 8 of 8 without the reserve and 7 of 8 with this rule).
-        let step_up = self.settings.walking.com_height_step_up;
-        let highest_support = (0..2)
-            .filter(|&side| out.in_contact[side])
-            .map(|side| kin.sole_pose[side].translation.z)
-            .reduce(f64::max);
-        if highest_support.is_some_and(|z| z - self.com_height.feet_z() > step_up) {
-            self.stepped_up = true;
-        }
-        let reserve = if !self.stepped_up
-            && steps_up(
-                self.com_height.feet_z(),
-                walking.steps().iter().map(|s| s.sole_pose.translation.z),
-                step_up,
-            ) {
-            self.settings.walking.com_height_reserve
-        } else {
-            0.0
-        };
+            .fold(None, |range: Option<(f64, f64)>, z| {
+                Some(range.map_or((z, z), |(lo, hi)| (lo.min(z), hi.max(z))))
+            });
+        // The reserve: kept on every walk, flat walks fell (6 of 6 runs) with the trailing
+        // leg stretched straight behind on 0.38 m steps; kept only while a step up was
+        // among the next two steps, `random-lines` fell sooner (3 to 11 of 21 to 24
+        // steps); kept while any support foot was on the start platform, the pushed walks
+        // on `lines` recovered less often (5 of 10, against 8 of 8 without the reserve
+        // and 7 of 8 with it ending once a foot stands higher).
+        let w = &self.settings.walking;
         let com_height = self.com_height.update(
             dt,
-            lowest_support,
-            reserve,
-            self.settings.walking.com_height_time_constant,
+            support_z,
+            walking.steps().iter().map(|s| s.sole_pose.translation.z),
+            &ComHeightSettings {
+                reserve: w.com_height_reserve,
+                step_up: w.com_height_step_up,
+                time_constant: w.com_height_time_constant,
+            },
         );
         let desired = WholeBodyDesired {
             in_contact: out.in_contact,

@@ -1,8 +1,17 @@
 //! The CoM height set-point: the height the robot stood at when the controller took it
-//! (less `com_height_drop`), but never higher above the lowest foot in contact than it
-//! stood above its feet less `com_height_reserve`, so a stance leg is not stretched
-//! straight. It follows changes with a first-order lag, so a foot leaving or reaching
-//! higher ground does not jump it.
+//! (less `com_height_drop`). On a walk that steps up from there, until a foot first
+//! stands on the higher ground, it is also never higher above the lowest foot in contact
+//! than the robot stood above its feet less `com_height_reserve`, so a stance leg on the
+//! low ground is not stretched straight. It follows changes with a first-order lag, so
+//! a foot leaving or reaching higher ground does not jump it.
+
+/// The walking settings it uses (`WalkingSettings::com_height_*`).
+#[derive(Clone, Copy, Debug)]
+pub struct ComHeightSettings {
+    pub reserve: f64,
+    pub step_up: f64,
+    pub time_constant: f64,
+}
 
 /// The set-point and what it was set from.
 #[derive(Clone, Copy, Debug)]
@@ -13,6 +22,8 @@ pub struct ComHeight {
     above_feet: f64,
     /// The mean sole height it stood on [m, world z].
     feet_z: f64,
+    /// A foot has stood on the higher ground: the reserve is over.
+    stepped_up: bool,
     set_point: f64,
 }
 
@@ -24,29 +35,36 @@ impl ComHeight {
             standing,
             above_feet: com_z - feet_z,
             feet_z,
+            stepped_up: false,
             set_point: standing,
         }
     }
 
-    /// Advance by `dt` with the lowest sole in contact (none: keep the last cap).
+    /// Advance by `dt` with the lowest and highest soles in contact (none: keep the last
+    /// set-point) and the heights of the walk's planned soles.
     pub fn update(
         &mut self,
         dt: f64,
-        lowest_support_z: Option<f64>,
-        reserve: f64,
-        time_constant: f64,
+        support_z: Option<(f64, f64)>,
+        planned_soles_z: impl IntoIterator<Item = f64>,
+        settings: &ComHeightSettings,
     ) -> f64 {
-        let Some(z) = lowest_support_z else {
+        let Some((lowest, highest)) = support_z else {
             return self.set_point;
         };
-        let target = self.standing.min(z + self.above_feet - reserve);
-        let alpha = (dt / time_constant.max(dt)).min(1.0);
+        if highest - self.feet_z > settings.step_up {
+            self.stepped_up = true;
+        }
+        let reserve =
+            if !self.stepped_up && steps_up(self.feet_z, planned_soles_z, settings.step_up) {
+                settings.reserve
+            } else {
+                0.0
+            };
+        let target = self.standing.min(lowest + self.above_feet - reserve);
+        let alpha = (dt / settings.time_constant.max(dt)).min(1.0);
         self.set_point += (target - self.set_point) * alpha;
         self.set_point
-    }
-
-    pub fn feet_z(&self) -> f64 {
-        self.feet_z
     }
 
     pub fn set_point(&self) -> f64 {
@@ -68,49 +86,63 @@ pub fn steps_up(
 mod tests {
     use super::*;
 
-    fn settle(h: &mut ComHeight, z: Option<f64>, reserve: f64) -> f64 {
+    const SETTINGS: ComHeightSettings = ComHeightSettings {
+        reserve: 0.04,
+        step_up: 0.03,
+        time_constant: 0.2,
+    };
+    /// A walk from the ground onto stones 8 cm up.
+    const ONTO_STONES: [f64; 3] = [0.0, 0.08, 0.08];
+
+    fn settle(h: &mut ComHeight, support: (f64, f64), plan: &[f64]) -> f64 {
         for _ in 0..3000 {
-            h.update(1e-3, z, reserve, 0.2);
+            h.update(1e-3, Some(support), plan.iter().copied(), &SETTINGS);
         }
         h.set_point()
     }
 
     #[test]
-    fn on_the_ground_it_stood_on_the_com_keeps_the_reserve() {
+    fn before_a_step_up_the_com_keeps_the_reserve() {
         let mut h = ComHeight::new(1.17, 0.0, 0.0);
-        assert!((settle(&mut h, Some(0.0), 0.04) - 1.13).abs() < 1e-6);
+        assert!((settle(&mut h, (0.0, 0.0), &ONTO_STONES) - 1.13).abs() < 1e-6);
     }
 
     #[test]
-    fn on_higher_ground_it_returns_to_the_standing_height_and_no_higher() {
+    fn on_flat_ground_it_stays_at_the_standing_height() {
         let mut h = ComHeight::new(1.17, 0.0, 0.0);
-        settle(&mut h, Some(0.0), 0.04);
-        // both feet on stones 8 cm up: the standing height is below the cap
-        assert!((settle(&mut h, Some(0.08), 0.04) - 1.17).abs() < 1e-6);
-        // one foot back down: the cap again
-        assert!((settle(&mut h, Some(0.0), 0.04) - 1.13).abs() < 1e-6);
+        assert!((settle(&mut h, (0.0, 0.0), &[0.0, 0.01, 0.0]) - 1.17).abs() < 1e-6);
+    }
+
+    #[test]
+    fn once_a_foot_stands_higher_the_reserve_is_over() {
+        let mut h = ComHeight::new(1.17, 0.0, 0.0);
+        settle(&mut h, (0.0, 0.0), &ONTO_STONES);
+        // one foot on a stone, the other still low: back to the standing height
+        assert!((settle(&mut h, (0.0, 0.08), &ONTO_STONES) - 1.17).abs() < 1e-6);
+        // and it stays there with both feet low again
+        assert!((settle(&mut h, (0.0, 0.0), &ONTO_STONES) - 1.17).abs() < 1e-6);
     }
 
     #[test]
     fn the_set_point_lags_and_holds_without_contact() {
         let mut h = ComHeight::new(1.17, 0.0, 0.0);
-        let first = h.update(1e-3, Some(0.0), 0.04, 0.2);
+        let first = h.update(1e-3, Some((0.0, 0.0)), ONTO_STONES, &SETTINGS);
         // one tick of a 0.2 s lag moves 1/200 of the 4 cm
         assert!((first - (1.17 - 0.04 / 200.0)).abs() < 1e-9);
-        let held = h.update(1e-3, None, 0.04, 0.2);
+        let held = h.update(1e-3, None, ONTO_STONES, &SETTINGS);
         assert_eq!(held, first);
-    }
-
-    #[test]
-    fn a_walk_onto_stones_steps_up_and_a_flat_or_downhill_one_does_not() {
-        assert!(steps_up(0.0, [0.0, 0.079, 0.06], 0.03));
-        assert!(!steps_up(0.0, [0.0, 0.02, -0.3], 0.03));
-        assert!(!steps_up(0.0, [], 0.03));
     }
 
     #[test]
     fn the_drop_lowers_the_standing_height() {
         let mut h = ComHeight::new(1.17, 0.0, 0.02);
-        assert!((settle(&mut h, Some(0.1), 0.04) - 1.15).abs() < 1e-6);
+        assert!((settle(&mut h, (0.1, 0.1), &ONTO_STONES) - 1.15).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_walk_onto_stones_steps_up_and_a_flat_or_downhill_one_does_not() {
+        assert!(steps_up(0.0, ONTO_STONES, 0.03));
+        assert!(!steps_up(0.0, [0.0, 0.02, -0.3], 0.03));
+        assert!(!steps_up(0.0, [], 0.03));
     }
 }

@@ -7,6 +7,6 @@ pub mod icp_plan;
 pub mod lunging;
 
 pub use cmp_law::{CmpLaw, CmpLawSettings};
-pub use com_height::ComHeight;
+pub use com_height::{ComHeight, ComHeightSettings};
 pub use icp_plan::{CmpSegment, IcpPlan, IcpReference};
 pub use lunging::{Lunging, LungingSettings};

@@ -399,15 +399,14 @@ impl FootholdEstimator {
         // so far (an expected line's, or the cropped sole's), and wherever the CoP has
         // been. Taken across the whole sole, a stone ending under the ankle became a line
         // to the toe, and the foot tipped over the stone's end (`random-lines`).
+        let along = |p: &Vector2<f64>| (p - fit.point).dot(&fit.direction);
         let mut lo = f64::INFINITY;
         let mut hi = f64::NEG_INFINITY;
         for p in self.foothold.vertices().iter().chain(&buf[..n]) {
-            let s = (p - fit.point).dot(&fit.direction);
-            lo = lo.min(s);
-            hi = hi.max(s);
+            lo = lo.min(along(p));
+            hi = hi.max(along(p));
         }
         let chord = self.full_sole.chord(&fit.point, &fit.direction);
-        let along = |p: &Vector2<f64>| (p - fit.point).dot(&fit.direction);
         let tolerance = self.settings.line_end_to_sole_end;
         for p in chord.vertices() {
             let s = along(p);
