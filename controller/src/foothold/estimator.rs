@@ -10,6 +10,7 @@ use super::line_fit::{fit_line, LineFit};
 use super::line_from_rocking::line_from_rocking;
 use super::line_of_rotation::LineOfRotation;
 use super::line_shift::shift_line_to_rotation;
+use super::line_watch::{shift_to_cops, LineWatchSettings};
 use super::rotation_geometric::{GeometricDetectorSettings, GeometricRotationDetector};
 use super::rotation_velocity::{VelocityDetectorSettings, VelocityRotationDetector};
 use crate::polygon::ConvexPolygon;
@@ -45,6 +46,8 @@ pub struct FootholdEstimatorSettings {
     pub line_end_to_sole_end: f64,
     /// Below this normal force the measured CoP is meaningless [N].
     pub min_force: f64,
+    /// A line walked on unexplored follows the measured CoP across it.
+    pub line_watch: LineWatchSettings,
 }
 
 impl Default for FootholdEstimatorSettings {
@@ -61,6 +64,7 @@ impl Default for FootholdEstimatorSettings {
             line_min_length: 0.06,
             line_end_to_sole_end: 0.04,
             min_force: 30.0,
+            line_watch: LineWatchSettings::default(),
         }
     }
 }
@@ -94,6 +98,8 @@ pub struct FootholdUpdate {
 }
 
 const HISTORY: usize = 4096;
+/// The longest CoP window a watched line follows (`LineWatchSettings::window`).
+const MAX_WATCH_WINDOW: usize = 256;
 
 pub struct FootholdEstimator {
     settings: FootholdEstimatorSettings,
@@ -108,6 +114,7 @@ pub struct FootholdEstimator {
     geometric: GeometricRotationDetector,
     exploration: Option<Exploration>,
     exploration_time: Option<f64>,
+    touchdown_time: f64,
     history: [Vector2<f64>; HISTORY],
     history_len: usize,
     history_head: usize,
@@ -128,6 +135,7 @@ impl FootholdEstimator {
             geometric: GeometricRotationDetector::new(settings.geometric),
             exploration: None,
             exploration_time: None,
+            touchdown_time: 0.0,
             history: [Vector2::zeros(); HISTORY],
             history_len: 0,
             history_head: 0,
@@ -157,6 +165,7 @@ impl FootholdEstimator {
         self.history_head = 0;
         self.line = None;
         self.exploration_time = None;
+        self.touchdown_time = time;
         self.exploration =
             explore.then(|| Exploration::new(self.settings.exploration, time, &self.foothold));
     }
@@ -264,6 +273,19 @@ impl FootholdEstimator {
             .exploration
             .as_ref()
             .is_some_and(|e| !e.is_finished() && e.elapsed(time) >= e.settings.start_delay);
+        // A line walked on unexplored (the foot landed with the ICP outside the support)
+        // is still watched: landed 1.2 cm beside its expected line, a foot rolled 45° onto
+        // the block's face in the first weight shift, its ankle roll holding the CoP
+        // where the controller believed the line to be, while the measured CoP sat on
+        // the real one all along.
+        let watching = self.kind == FootholdKind::Line
+            && self.exploration.is_none()
+            && time - self.touchdown_time >= self.settings.exploration.start_delay;
+        if loaded && watching {
+            self.record(m.cop_sole);
+            self.follow_cop_across_line();
+            return update;
+        }
         if !loaded || !detecting {
             if let Some(e) = self.exploration.as_mut() {
                 update.cop_desired = e.desired_cop(time, &self.foothold);
@@ -367,6 +389,31 @@ impl FootholdEstimator {
             self.last_crop = Some(line.with_on_right(cop_desired));
         }
         d
+    }
+
+    /// Move the line foothold across itself onto the newest measured CoPs, when they
+    /// agree on a place beside it.
+    fn follow_cop_across_line(&mut self) {
+        // only the newest samples count: copy those, oldest first
+        let mut buf = [Vector2::zeros(); MAX_WATCH_WINDOW];
+        let k = self
+            .settings
+            .line_watch
+            .window
+            .min(MAX_WATCH_WINDOW)
+            .min(self.history_len);
+        for (i, b) in buf.iter_mut().take(k).enumerate() {
+            *b = self.history[(self.history_head + HISTORY - k + i) % HISTORY];
+        }
+        let Some(shift) = shift_to_cops(&self.settings.line_watch, &self.foothold, &buf[..k])
+        else {
+            return;
+        };
+        let mut moved = [Vector2::zeros(); 2];
+        for (m, v) in moved.iter_mut().zip(self.foothold.vertices()) {
+            *m = v + shift;
+        }
+        self.foothold = ConvexPolygon::hull(&moved);
     }
 
     /// On an expected line, replace the foothold by the fitted line's chord of the sole,
@@ -532,6 +579,57 @@ mod tests {
         let moved = moved.expect("the line never moved");
         assert!(moved < 0.2, "the line moved only at {moved:.3} s");
         assert_fitted_to_ridge(&est, t, 0.01);
+    }
+
+    /// A line walked on unexplored, 1.2 cm beside the ridge the foot really stands on:
+    /// the measured CoP, which can only be on the ridge, moves the line there within
+    /// a few tens of milliseconds, keeping its direction and ends; a CoP on the line
+    /// leaves it. A full foothold is not watched.
+    #[test]
+    fn an_unexplored_line_follows_the_measured_cop_across_it() {
+        let ridge_y = -0.012;
+        let run = |expected: &ConvexPolygon, kind: FootholdKind, cop_y: f64| {
+            let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
+            est.touchdown(0.0, Some((expected, kind)), false);
+            let mut moved_at = None;
+            for k in 1..=300 {
+                let t = k as f64 * 1e-3;
+                let wobble = 5e-4 * (t * 300.0).sin();
+                let m = FootMeasurement {
+                    cop_sole: Vector2::new(0.03 * (t * 10.0).sin(), cop_y + wobble),
+                    fz: 900.0,
+                    omega_world: Vector3::zeros(),
+                    sole_orientation: UnitQuaternion::identity(),
+                    ground_normal_world: Vector3::z(),
+                };
+                est.update(t, 1e-3, &m, &Vector2::zeros());
+                if moved_at.is_none() && est.foothold() != expected {
+                    moved_at = Some(t);
+                }
+            }
+            (est, moved_at)
+        };
+        let line = line_along_x_to(0.0, 0.137);
+        let (est, moved_at) = run(&line, FootholdKind::Line, ridge_y);
+        let moved_at = moved_at.expect("the line never moved");
+        assert!(moved_at < 0.1, "the line moved only at {moved_at:.3} s");
+        let f = est.foothold();
+        assert_eq!(f.len(), 2);
+        assert!(
+            f.vertices().iter().all(|v| (v.y - ridge_y).abs() < 1e-3),
+            "{:?}",
+            f.vertices()
+        );
+        assert_eq!(x_extent(f), x_extent(&line));
+        assert_eq!(est.phase(0.3), ExplorationPhase::None);
+        // on the line: stays
+        let (est, moved_at) = run(&line, FootholdKind::Line, 0.001);
+        assert_eq!(moved_at, None);
+        assert_eq!(est.foothold(), &line);
+        // a full sole walked on unexplored is not a line: no CoP moves it
+        let (est, moved_at) = run(&sole(), FootholdKind::Full, ridge_y);
+        assert_eq!(moved_at, None);
+        assert_eq!(est.foothold(), &sole());
     }
 
     /// An expected line along x at `ridge_y`, from the heel to `end_x`.

@@ -9,6 +9,7 @@ pub mod line_fit;
 pub mod line_from_rocking;
 pub mod line_of_rotation;
 pub mod line_shift;
+pub mod line_watch;
 pub mod rotation_geometric;
 pub mod rotation_velocity;
 

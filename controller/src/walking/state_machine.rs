@@ -90,6 +90,13 @@ pub struct WalkingSettings {
     /// its reference [m]: on a line nothing but the next step can correct it across.
     pub settle_tolerance: f64,
     pub max_settle_time: f64,
+    /// Off a line or point stance, settling also ends once the ICP error has grown this
+    /// much [m] past the smallest it reached while settling: where the CMP cannot get
+    /// past the ICP (beyond the support's edge) holding the reference still only lets it
+    /// run away, and only the next step can catch it. Waiting out `max_settle_time` so
+    /// preceded 3 of 5 falls on `random-lines`. Off a full stance the CMP has room to
+    /// bring the ICP back: cut short there, `point` fell in 3 of 6 runs (0 of 4 without).
+    pub settle_divergence: f64,
     /// Off a full stance the weight shift waits the same way while the ICP is farther
     /// than this from its reference [m]: a hard landing on `point` left the ICP 17 cm
     /// beside the new stance foot as the other lifted, and the last step off `lines`
@@ -103,7 +110,10 @@ pub struct WalkingSettings {
     /// from the ankle (a map error), the foot steps again, onto the same line or point
     /// with the ankle above it, before the walk goes on: this model's ankle roll (45 N m)
     /// cannot carry the whole weight 2 cm beside a line, and the foot rolled off the edge
-    /// at the next lift-off. Once per landing.
+    /// at the next lift-off. Once per landing. For a line only the distance across it
+    /// counts: the ankle pitch carries a line that ends a few cm ahead of the ankle (the
+    /// planner allows 3 cm), and re-stepping onto such ends preceded 2 of 5 falls on
+    /// `random-lines`.
     pub restep_off_ankle: bool,
     pub restep_offset: f64,
     /// How high the foot lifts for such a step [m].
@@ -167,6 +177,7 @@ impl Default for WalkingSettings {
             step_height_transfer_time: 0.5,
             settle_tolerance: 0.01,
             max_settle_time: 0.5,
+            settle_divergence: 0.02,
             lift_off_icp_tolerance: 0.03,
             restep_off_ankle: true,
             restep_offset: 0.01,
@@ -265,6 +276,8 @@ pub struct Walking {
     to_standing_time: f64,
     /// The index of the step last inserted to re-place a foot off its ankle.
     restep: Option<usize>,
+    /// The smallest ICP error seen while the current weight shift settles [m].
+    settle_best_error: f64,
     /// The last touchdown on a point, until it is confirmed.
     landing: Option<Landing>,
 }
@@ -305,6 +318,7 @@ impl Walking {
             squaring_up: false,
             to_standing_time: settings.final_transfer_time,
             restep: None,
+            settle_best_error: f64::INFINITY,
             landing: None,
         }
     }
@@ -418,7 +432,7 @@ impl Walking {
         {
             return None;
         }
-        let offset = foothold.closest_point(&Vector2::zeros());
+        let offset = ankle_offset(foothold, self.foothold_kinds[side]);
         if offset.norm() <= self.settings.restep_offset {
             return None;
         }
@@ -539,6 +553,7 @@ impl Walking {
             s.swing_time = s.swing_time.min(self.settings.found_hinge_swing_time);
         }
         let start_cmp = self.cmp_now(time);
+        self.settle_best_error = f64::INFINITY;
         self.phase = Phase::Transfer { step };
         self.phase_start = time;
         self.plan_start = time;
@@ -807,11 +822,18 @@ impl Walking {
                 } else {
                     self.settings.lift_off_icp_tolerance
                 };
-                let settled = t_phase >= s.transfer_time + self.settings.max_settle_time
-                    || icp.is_none_or(|icp| {
-                        let reference = self.icp_plan.evaluate(self.plan_time(time)).icp;
-                        (icp - reference).norm() <= tolerance
+                let error =
+                    icp.map(|icp| (icp - self.icp_plan.evaluate(self.plan_time(time)).icp).norm());
+                if let (Some(e), true) = (error, t_phase >= s.transfer_time) {
+                    self.settle_best_error = self.settle_best_error.min(e);
+                }
+                let diverging = poor_stance
+                    && error.is_some_and(|e| {
+                        e > self.settle_best_error + self.settings.settle_divergence
                     });
+                let settled = t_phase >= s.transfer_time + self.settings.max_settle_time
+                    || error.is_none_or(|e| e <= tolerance)
+                    || diverging;
                 let stop = (self.stop_requested && !self.squaring_up)
                     .then(|| self.stop_action(s.side, s, true, time, icp));
                 if let Some(StopAction::SquareUp(square_up)) = stop {
@@ -983,6 +1005,18 @@ impl Walking {
             plan_finished,
         }
     }
+}
+
+/// From the ankle (the sole origin) to the foothold: for a line of two vertices, to the
+/// line through them; otherwise to its closest point.
+fn ankle_offset(foothold: &ConvexPolygon, kind: FootholdKind) -> Vector2<f64> {
+    let v = foothold.vertices();
+    if kind == FootholdKind::Line && v.len() == 2 {
+        if let Some(along) = (v[1] - v[0]).try_normalize(1e-9) {
+            return v[0] - along * v[0].dot(&along);
+        }
+    }
+    foothold.closest_point(&Vector2::zeros())
 }
 
 /// A foot's planned CMP (world x, y): the centroid of its foothold, within the ankle
@@ -1411,16 +1445,13 @@ mod tests {
         );
     }
 
-    /// The left foot lands on a line that exploration finds 2 cm to the right of its
-    /// ankle: the walk inserts a step of the same foot, 2 cm to the right, onto the same
-    /// line, and the later left step onto that edge moves with it; the right's does not.
-    #[test]
-    fn a_line_found_off_the_ankle_is_stepped_onto_again() {
+    /// Walks three line steps; at the first touchdown exploration finds `found` (sole
+    /// frame) under the left foot. Returns the walk once a step is inserted or 3 s on.
+    fn walk_onto_found_line(found: ConvexPolygon) -> Walking {
         let mut feet = standing_feet();
         let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
-        let line = |y: f64| sole().chord(&Vector2::new(0.0, y), &Vector2::new(1.0, 0.0));
         let on_line = |side, x, y| Footstep {
-            foothold: line(0.0),
+            foothold: sole().chord(&Vector2::zeros(), &Vector2::new(1.0, 0.0)),
             foothold_kind: FootholdKind::Line,
             explore: true,
             ..step(side, x, y)
@@ -1441,11 +1472,20 @@ mod tests {
             if out.touchdown.is_some() {
                 landed = true;
                 swing_start = None;
-                // exploration finds the edge 2 cm to the right of the ankle
-                w.set_foothold(Side::Left, line(-0.02), FootholdKind::Line);
+                w.set_foothold(Side::Left, found, FootholdKind::Line);
             }
         }
         assert!(landed, "the first step never landed");
+        w
+    }
+
+    /// The left foot lands on a line that exploration finds 2 cm to the right of its
+    /// ankle: the walk inserts a step of the same foot, 2 cm to the right, onto the same
+    /// line, and the later left step onto that edge moves with it; the right's does not.
+    #[test]
+    fn a_line_found_off_the_ankle_is_stepped_onto_again() {
+        let line = sole().chord(&Vector2::new(0.0, -0.02), &Vector2::new(1.0, 0.0));
+        let w = walk_onto_found_line(line);
         let steps = w.steps();
         assert_eq!(steps.len(), 4, "no step was inserted");
         let restep = &steps[1];
@@ -1461,6 +1501,30 @@ mod tests {
         assert!((steps[3].sole_pose.translation.y - (0.12 - 0.02)).abs() < 1e-9);
         assert!((steps[2].sole_pose.translation.y + 0.12).abs() < 1e-9);
         assert_eq!(w.phase(), Phase::Transfer { step: 1 });
+    }
+
+    /// A line under the ankle's side that ends 3 cm ahead of it (the stone ends there)
+    /// is walked on as it is: only the distance across a line asks for a re-step.
+    #[test]
+    fn a_line_ending_ahead_of_the_ankle_is_not_stepped_onto_again() {
+        let whole = sole().chord(&Vector2::new(0.0, 0.004), &Vector2::new(1.0, 0.0));
+        let v = whole.vertices();
+        let (back, front) = if v[0].x < v[1].x {
+            (v[0], v[1])
+        } else {
+            (v[1], v[0])
+        };
+        let ahead = Vector2::new(0.03, back.y);
+        let line = ConvexPolygon::hull(&[ahead, front]);
+        assert!(line.closest_point(&Vector2::zeros()).norm() > 0.02);
+        let w = walk_onto_found_line(line);
+        assert_eq!(w.steps().len(), 3, "a step was inserted");
+        // the walk went on to the right foot's step and beyond
+        assert!(
+            matches!(w.phase(), Phase::Swing { step } | Phase::Transfer { step } if step >= 1),
+            "{:?}",
+            w.phase()
+        );
     }
 
     /// A stance found to be a line where the plan expected the full sole swings the next
@@ -1594,43 +1658,77 @@ mod tests {
         assert!(landed.is_some());
     }
 
+    /// The time the right foot lifts off, after the left "lands" where it stands on a
+    /// `stance` foothold, with the measured ICP `icp_error(t)` [m] beside the reference.
+    fn lift_off_time(stance: FootholdKind, icp_error: impl Fn(f64) -> f64) -> f64 {
+        let mut feet = standing_feet();
+        let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
+        let mut first = step(Side::Left, 0.0, 0.12);
+        first.foothold_kind = stance;
+        w.start_plan(vec![first, step(Side::Right, 0.2, -0.12)], 0.0);
+        let (dt, mut t) = (1e-3, 0.0);
+        let mut swing_start = None;
+        while t < 5.0 {
+            t += dt;
+            let reference = w.icp_plan.evaluate(w.plan_time(t)).icp;
+            let icp = reference + Vector2::new(0.0, icp_error(t));
+            let out = w.step(t, &feet, Some(icp));
+            follow_swing(&mut feet, &out, &mut swing_start, t);
+            if out.touchdown.is_some() {
+                swing_start = None;
+            }
+            if let Phase::Swing { step: 1 } = out.phase {
+                return t;
+            }
+        }
+        panic!("the right foot never lifted off");
+    }
+
     /// Lifting a foot off a line stance waits, with the reference held still, until the
     /// ICP is within the settle tolerance, at most `max_settle_time`.
     #[test]
     fn a_line_stance_waits_for_the_icp_before_lifting_off() {
-        let feet = standing_feet();
         let settings = WalkingSettings::default();
-        let start_swing = |icp_error: f64| {
-            let mut w = Walking::new(settings, &feet, [sole(), sole()], 0.0);
-            let mut first = step(Side::Left, 0.0, 0.12);
-            first.foothold_kind = FootholdKind::Line;
-            // the left foot "lands" where it is, on a line; then the right one steps
-            let mut feet = feet;
-            w.start_plan(vec![first, step(Side::Right, 0.2, -0.12)], 0.0);
-            let (dt, mut t) = (1e-3, 0.0);
-            let mut swing_start = None;
-            while t < 5.0 {
-                t += dt;
-                let reference = w.icp_plan.evaluate(w.plan_time(t)).icp;
-                let icp = reference + Vector2::new(0.0, icp_error);
-                let out = w.step(t, &feet, Some(icp));
-                follow_swing(&mut feet, &out, &mut swing_start, t);
-                if out.touchdown.is_some() {
-                    swing_start = None;
-                }
-                if let Phase::Swing { step: 1 } = out.phase {
-                    return t;
-                }
-            }
-            panic!("the right foot never lifted off");
-        };
         // 2 cm off: past the line stance's settle tolerance, within a full stance's
         let off = 0.5 * (settings.settle_tolerance + settings.lift_off_icp_tolerance);
-        let on_track = start_swing(0.0);
-        let off_track = start_swing(off);
+        let on_track = lift_off_time(FootholdKind::Line, |_| 0.0);
+        let off_track = lift_off_time(FootholdKind::Line, |_| off);
         assert!(
             (off_track - on_track - settings.max_settle_time).abs() < 0.01,
             "lift-off {on_track:.3} s on track, {off_track:.3} s {off} m off"
+        );
+    }
+
+    /// An ICP running away from the held reference ends the wait off a line stance once
+    /// it is `settle_divergence` past the nearest it came; off a full stance, where the
+    /// CMP can bring it back, the wait goes on.
+    #[test]
+    fn a_line_stance_lifts_off_when_the_icp_runs_away() {
+        let settings = WalkingSettings::default();
+        let on_track = lift_off_time(FootholdKind::Line, |_| 0.0);
+        let rate = 0.1; // m/s, from the end of the nominal weight shift
+        let running = |base: f64| move |t: f64| base + rate * (t - on_track).max(0.0);
+        let line = lift_off_time(FootholdKind::Line, running(0.02));
+        let expected = on_track + settings.settle_divergence / rate;
+        assert!(
+            (line - expected).abs() < 0.01,
+            "off a line lifted at {line:.3} s, expected {expected:.3} s"
+        );
+        // beyond a full stance's tolerance from late in the weight shift: waits the whole
+        // settle time
+        let on_track = lift_off_time(FootholdKind::Full, |_| 0.0);
+        let late = |t: f64| {
+            if t < on_track - 0.1 {
+                0.0
+            } else {
+                0.04 + rate * (t - on_track).max(0.0)
+            }
+        };
+        let full = lift_off_time(FootholdKind::Full, late);
+        let expected = on_track + settings.max_settle_time;
+        assert!(
+            (full - expected).abs() < 0.01,
+            "off a full stance lifted at {full:.3} s, expected {expected:.3} s"
         );
     }
 }
