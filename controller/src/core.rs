@@ -636,8 +636,8 @@ impl ControllerCore {
             cop_desired_sole: cop_desired,
             foot_flat,
             swing: out.swing,
-            swing_lands_on_point: match out.phase {
-                Phase::Swing { step } => walking.steps()[step].foothold_kind == FootholdKind::Point,
+            swing_lands_on_hinge: match out.phase {
+                Phase::Swing { step } => walking.steps()[step].foothold_kind.is_hinge(),
                 _ => false,
             },
             momentum_rate_xy: cmp.linear_momentum_rate.xy(),

@@ -140,12 +140,13 @@ pub struct WholeBodyDesired {
     /// any such foot also lets the torso roll and pitch more.
     pub foot_flat: [Option<UnitQuaternion<f64>>; 2],
     pub swing: Option<(Side, SwingSample)>,
-    /// The swing lands on a point, where a centimetre decides the foothold: while
-    /// lunging its weight goes up with the momentum weight, so the lunge does not drag it
-    /// off its landing spot (it pulled a foot 3 cm back off a post). Elsewhere the swing
-    /// keeps its normal weight, free to help the lunge: raised for every swing, a
-    /// square-up swing on flat ground landed 5.7° off its yaw.
-    pub swing_lands_on_point: bool,
+    /// The swing lands on a point or a line, where a centimetre decides the foothold:
+    /// while lunging its weight goes up with the momentum weight, so the lunge does not
+    /// drag it off its landing spot (it pulled a foot 3 cm back off a post; on
+    /// `random-lines` 6 of 95 landings were over 1 cm beside their line, 4 of 110 with
+    /// it raised). Elsewhere the swing keeps its normal weight, free to help the lunge:
+    /// raised for every swing, a square-up swing on flat ground landed 5.7° off its yaw.
+    pub swing_lands_on_hinge: bool,
     /// Desired linear momentum rate, x and y from the CMP law [N]; z from the height law.
     pub momentum_rate_xy: Vector2<f64>,
     pub momentum_weight: MomentumWeight,
@@ -427,7 +428,7 @@ impl WholeBodyController {
                     task.reset_weight(settings);
                 }
                 let linear_weight = match desired.momentum_weight {
-                    MomentumWeight::High if desired.swing_lands_on_point => {
+                    MomentumWeight::High if desired.swing_lands_on_hinge => {
                         settings.swing_foot_linear_weight_high
                     }
                     _ => settings.swing_foot_linear_weight,
@@ -706,7 +707,7 @@ mod tests {
             cop_desired_sole: [None; 2],
             foot_flat: [foot_flat.then_some(level), None],
             swing: None,
-            swing_lands_on_point: false,
+            swing_lands_on_hinge: false,
             momentum_rate_xy: Vector2::zeros(),
             momentum_weight: MomentumWeight::Normal,
             com_height: kin.com.z,
@@ -765,7 +766,7 @@ mod tests {
             cop_desired_sole: [None; 2],
             foot_flat: [None, None],
             swing: Some((Side::Left, target)),
-            swing_lands_on_point: true,
+            swing_lands_on_hinge: true,
             momentum_rate_xy: Vector2::new(-400.0, 0.0),
             momentum_weight: MomentumWeight::High,
             com_height: kin.com.z,

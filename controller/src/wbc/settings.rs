@@ -68,7 +68,7 @@ pub struct WbcSettings {
     /// Swing foot SE(3): linear and angular weight.
     pub swing_foot_linear_weight: f64,
     pub swing_foot_angular_weight: f64,
-    /// Swing foot linear weight while lunging, for a swing onto a point:
+    /// Swing foot linear weight while lunging, for a swing onto a point or a line:
     /// raised with the momentum weight, so the lunge comes from the upper body and does
     /// not drag the foot off its landing spot (at the normal weight it pulled a foot 3 cm
     /// back off a post late in its swing).
