@@ -25,6 +25,10 @@ pub struct CropSettings {
     /// A line foothold moves onto a verified line of rotation within this angle of it
     /// [rad] (~20°).
     pub max_line_shift_angle: f64,
+    /// ... and only when that line passes at least this far from the middle of the line
+    /// foothold [m]: nearer, the foot is rolling about the line it stands on, as a foot on
+    /// an edge does (~8 mm; the map errors it corrects are centimetres).
+    pub min_line_shift: f64,
 }
 
 impl Default for CropSettings {
@@ -36,6 +40,7 @@ impl Default for CropSettings {
             max_crops: 6,
             min_area: 0.0,
             max_line_shift_angle: 20f64.to_radians(),
+            min_line_shift: 0.008,
         }
     }
 }
@@ -53,6 +58,8 @@ pub enum CropDecision {
     BudgetSpent,
     /// The cut would leave nothing.
     WouldBeEmpty,
+    /// The foot rolls about the line foothold itself.
+    AboutTheLine,
 }
 
 /// Check a detected line against the evidence and cut `foothold` (sole frame) if it holds.

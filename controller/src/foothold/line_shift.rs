@@ -30,6 +30,12 @@ pub fn shift_line_to_rotation(
     if along.dot(&rotation.direction).abs() < settings.max_line_shift_angle.cos() {
         return None;
     }
+    // A foot on an edge rolls about it, and noise skews the line of that roll: a skewed
+    // line through the middle of the foothold once moved a true line 7 mm at the toe and
+    // restarted its exploration late (`lines`, 1.8 s).
+    if rotation.side(&((v[0] + v[1]) * 0.5)).abs() < settings.min_line_shift {
+        return Some(CropDecision::AboutTheLine);
+    }
     if *crops_done >= settings.max_crops {
         return Some(CropDecision::BudgetSpent);
     }
@@ -121,6 +127,38 @@ mod tests {
             Some(CropDecision::CopWasThere)
         );
         assert_eq!(f, line_at(0.0));
+    }
+
+    /// The roll of a foot on its edge, skewed by noise (`lines`: 0.5 mm off at the heel,
+    /// 7 mm at the toe, the desired CoP 5.2 mm beside it near the toe), leaves the line
+    /// alone; the same skewed line 2 cm to the side moves it.
+    #[test]
+    fn a_roll_about_the_line_itself_does_not_move_it() {
+        let heel = Vector2::new(-0.0905, 0.0005);
+        let toe = Vector2::new(0.1725, -0.0071);
+        let skewed = |dy: f64| LineOfRotation {
+            point: heel + Vector2::new(0.0, dy),
+            direction: (toe - heel).normalize(),
+        };
+        let grid = CopGrid::new(CopGridSettings::default());
+        let mut crops = 0;
+        let desired = Vector2::new(0.106, 0.0);
+        let expected =
+            ConvexPolygon::hull(&[Vector2::new(-0.0905, 0.0), Vector2::new(0.1365, 0.0)]);
+        let mut f = expected.clone();
+        assert_eq!(
+            shift(&mut f, &mut crops, &skewed(0.0), desired, &grid),
+            Some(CropDecision::AboutTheLine)
+        );
+        assert_eq!((f, crops), (expected.clone(), 0));
+        let mut f = expected.clone();
+        assert_eq!(
+            shift(&mut f, &mut crops, &skewed(-0.02), desired, &grid),
+            Some(CropDecision::Cropped)
+        );
+        assert_eq!(crops, 1);
+        let middle = (f.vertices()[0] + f.vertices()[1]) * 0.5;
+        assert!((middle.y + 0.023).abs() < 0.003, "moved to {middle}");
     }
 
     #[test]
