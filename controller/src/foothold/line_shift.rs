@@ -145,13 +145,13 @@ mod tests {
         let desired = Vector2::new(0.106, 0.0);
         let expected =
             ConvexPolygon::hull(&[Vector2::new(-0.0905, 0.0), Vector2::new(0.1365, 0.0)]);
-        let mut f = expected.clone();
+        let mut f = expected;
         assert_eq!(
             shift(&mut f, &mut crops, &skewed(0.0), desired, &grid),
             Some(CropDecision::AboutTheLine)
         );
-        assert_eq!((f, crops), (expected.clone(), 0));
-        let mut f = expected.clone();
+        assert_eq!((f, crops), (expected, 0));
+        let mut f = expected;
         assert_eq!(
             shift(&mut f, &mut crops, &skewed(-0.02), desired, &grid),
             Some(CropDecision::Cropped)
