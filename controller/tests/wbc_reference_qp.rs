@@ -240,6 +240,53 @@ fn a_held_bound_that_stops_binding_is_released() {
     check_against_reference("reduced (released)", &r, &x_of(&s), s.objective);
 }
 
+/// Past `max_release_rounds` held bounds stay held: the solve still ends within every
+/// bound, says it is not optimal, and costs more than the optimum, instead of failing
+/// the tick (adding and releasing had cycled past the cap on `random-lines`).
+#[test]
+fn after_its_release_rounds_the_active_set_only_grows_and_ends_within_bounds() {
+    let r = ReferenceQp::load();
+    let mut tight = r.structured();
+    let mut order: Vec<usize> = (6..r.nv).collect();
+    order.sort_by(|&a, &b| r.x_ref[b].abs().total_cmp(&r.x_ref[a].abs()));
+    for &i in &order[..3] {
+        tight.vdot_min[i] = -0.5 * r.x_ref[i].abs();
+        tight.vdot_max[i] = 0.5 * r.x_ref[i].abs();
+    }
+    let no_release = QpSolverSettings {
+        max_release_rounds: 1,
+        ..QpSolverSettings::default()
+    };
+    for (settings, optimal) in [(no_release, false), (QpSolverSettings::default(), true)] {
+        let mut reduced = ReducedSolve::new(settings);
+        let held = reduced.solve(&tight).expect("tight").active_vdot_bounds;
+        assert!(held >= 1);
+        // Back to the original bounds, starting from the tight problem's active set.
+        let qp = r.structured();
+        let s = reduced.solve(&qp).expect("never a failure").clone();
+        assert_eq!(s.active_set_optimal, optimal);
+        for i in 0..r.nv {
+            assert!(
+                s.vdot[i] >= qp.vdot_min[i] - 1e-7 && s.vdot[i] <= qp.vdot_max[i] + 1e-7,
+                "v̇[{i}] = {} outside its bounds",
+                s.vdot[i]
+            );
+        }
+        if optimal {
+            assert_eq!(s.active_vdot_bounds, 0);
+            check_against_reference("reduced (released)", &r, &x_of(&s), s.objective);
+        } else {
+            assert_eq!(s.active_vdot_bounds, held, "nothing released");
+            assert!(
+                s.objective > r.objective_ref * (1.0 + OBJ_REL_TOL),
+                "held bounds cost something: {} vs {}",
+                s.objective,
+                r.objective_ref
+            );
+        }
+    }
+}
+
 #[test]
 fn non_finite_input_fails_instead_of_returning_a_result() {
     let r = ReferenceQp::load();

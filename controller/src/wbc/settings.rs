@@ -37,6 +37,11 @@ pub struct QpSolverSettings {
     pub vdot_bound_tolerance: f64,
     /// Cap on the re-solves of the v̇ bound active set within one tick.
     pub max_active_set_rounds: u32,
+    /// Re-solves in which a held v̇ bound may still be released. After them the active
+    /// set only grows, so it settles within bounds, if not at the optimum: adding and
+    /// releasing bounds by turns had cycled past the cap, and the failed ticks sent the
+    /// controller to safe damping mid-swing (`random-lines`, 3 of 5 falls).
+    pub max_release_rounds: u32,
     /// Accept clarabel's `AlmostSolved` (reduced accuracy) as a solution.
     pub accept_almost_solved: bool,
 }
@@ -50,7 +55,8 @@ impl Default for QpSolverSettings {
             reduced_tol_gap_abs: 1e-10,
             reduced_equilibrate: true,
             vdot_bound_tolerance: 1e-7,
-            max_active_set_rounds: 16,
+            max_active_set_rounds: 64,
+            max_release_rounds: 16,
             accept_almost_solved: false,
         }
     }

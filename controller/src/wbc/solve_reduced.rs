@@ -12,7 +12,9 @@
 //! After each solve the recovered v̇ is checked against its bounds: violated ones join K
 //! and the problem is re-solved; a held bound whose multiplier has the wrong sign is
 //! released. The loop ends when v̇ is within all bounds and every held bound pushes the
-//! right way, which are the KKT conditions of the full QP, bounds included. K carries
+//! right way, which are the KKT conditions of the full QP, bounds included. After
+//! `max_release_rounds` re-solves nothing is released any more, so the loop ends within
+//! the bounds even where adding and releasing would cycle. K carries
 //! over to the next tick as a warm start. An optional ρ ≤ ρ_max is handled the same
 //! lazily: its rows join the problem the first time a solution exceeds it.
 
@@ -318,6 +320,7 @@ impl ReducedSolve {
         let out = &mut self.solution;
         out.iterations = 0;
         out.solves = 0;
+        out.active_set_optimal = true;
         out.clarabel_time_s = 0.0;
         let mut result = self.solve_active_set(qp, start);
         if matches!(result, Ok(false)) {
@@ -443,32 +446,13 @@ impl ReducedSolve {
             if added {
                 continue;
             }
-            // Release the held bound with the most wrong-signed multiplier, if any.
-            // λ = L_S⁻ᵀ y; the multiplier of a held v̇_i is (H v̇ + g − E_vᵀ λ)_i.
-            work.lambda.copy_from_slice(y);
-            solve_lower_transpose_in_place(&work.s_chol, &mut work.lambda);
-            let mut release: Option<(usize, f64)> = None;
-            for i in 0..nv {
-                let sign = match work.held[i] {
-                    Held::Free => continue,
-                    Held::AtMin => 1.0,
-                    Held::AtMax => -1.0,
-                };
-                let mut r_i = qp.g_vdot[i];
-                for c in 0..nv {
-                    r_i += qp.h_vdot[(i, c)] * out.vdot[c];
-                }
-                for r in 0..n_eq {
-                    r_i -= qp.eq_vdot[(r, i)] * work.lambda[r];
-                }
-                let wrong = -sign * r_i;
-                if wrong > g_scale && release.is_none_or(|(_, w)| wrong > w) {
-                    release = Some((i, wrong));
-                }
-            }
-            match release {
-                Some((i, _)) => work.held[i] = Held::Free,
+            match most_wrong_multiplier(work, qp, y, &out.vdot, g_scale) {
                 None => break,
+                Some(_) if out.solves >= self.settings.max_release_rounds => {
+                    out.active_set_optimal = false;
+                    break;
+                }
+                Some((i, _)) => work.held[i] = Held::Free,
             }
         }
         out.active_vdot_bounds = work.held.iter().filter(|h| **h != Held::Free).count();
@@ -476,4 +460,38 @@ impl ReducedSolve {
         out.total_time_s = start.elapsed().as_secs_f64();
         Ok(true)
     }
+}
+
+/// The held bound whose multiplier has the most wrong sign, if any beyond `g_scale`.
+/// λ = L_S⁻ᵀ y; the multiplier of a held v̇_i is (H v̇ + g − E_vᵀ λ)_i.
+fn most_wrong_multiplier(
+    work: &mut Workspace,
+    qp: &WbcQp,
+    y: &[f64],
+    vdot: &DVector<f64>,
+    g_scale: f64,
+) -> Option<(usize, f64)> {
+    let (nv, n_eq) = (work.shape.nv, work.shape.n_eq);
+    work.lambda.copy_from_slice(y);
+    solve_lower_transpose_in_place(&work.s_chol, &mut work.lambda);
+    let mut release: Option<(usize, f64)> = None;
+    for i in 0..nv {
+        let sign = match work.held[i] {
+            Held::Free => continue,
+            Held::AtMin => 1.0,
+            Held::AtMax => -1.0,
+        };
+        let mut r_i = qp.g_vdot[i];
+        for c in 0..nv {
+            r_i += qp.h_vdot[(i, c)] * vdot[c];
+        }
+        for r in 0..n_eq {
+            r_i -= qp.eq_vdot[(r, i)] * work.lambda[r];
+        }
+        let wrong = -sign * r_i;
+        if wrong > g_scale && release.is_none_or(|(_, w)| wrong > w) {
+            release = Some((i, wrong));
+        }
+    }
+    release
 }
