@@ -34,6 +34,12 @@ pub struct PlannerParameters {
     pub nominal_step_width: f64,
     /// Largest yaw change between the feet [rad].
     pub max_step_yaw: f64,
+    /// Largest toe-in between the feet (the swing foot turned towards the stance foot)
+    /// [rad]. The hip yaw turns a foot in 0.174 rad at most, and the pelvis faces the
+    /// feet's mean yaw, so toe-in uses up both hips' inward range at 0.35 rad; at 0.32 rad
+    /// the stance hip stood at its limit and the foot rolled 14° about its line
+    /// (`random-lines`).
+    pub max_step_toe_in: f64,
     /// Largest height change between the feet [m].
     pub max_step_height: f64,
     /// Nominal swing and transfer (DESIGN §4: 0.6 s and 0.25 s) [s].
@@ -110,6 +116,7 @@ impl Default for PlannerParameters {
             min_step_width: 0.18,
             nominal_step_width: 0.25,
             max_step_yaw: 0.45,
+            max_step_toe_in: 0.25,
             max_step_height: 0.25,
             swing_time: 0.6,
             transfer_time: 0.25,
@@ -144,7 +151,7 @@ impl PlannerParameters {
     /// Checks ranges and consistency; every failure names the parameter.
     pub fn validate(&self) -> Result<(), ParameterError> {
         let bad = |name: &'static str, reason: String| Err(ParameterError { name, reason });
-        let positive: [(&'static str, f64); 21] = [
+        let positive: [(&'static str, f64); 22] = [
             ("max_step_length", self.max_step_length),
             ("max_poor_step_length", self.max_poor_step_length),
             ("max_line_swing_length", self.max_line_swing_length),
@@ -152,6 +159,7 @@ impl PlannerParameters {
             ("min_step_width", self.min_step_width),
             ("nominal_step_width", self.nominal_step_width),
             ("max_step_yaw", self.max_step_yaw),
+            ("max_step_toe_in", self.max_step_toe_in),
             ("max_step_height", self.max_step_height),
             ("swing_time", self.swing_time),
             ("transfer_time", self.transfer_time),

@@ -47,6 +47,13 @@ pub fn check_reach(
             p.max_step_yaw
         ));
     }
+    let toe_in = -side.sign() * dyaw;
+    if toe_in > p.max_step_toe_in + 1e-9 {
+        return Err(format!(
+            "toe-in of {toe_in:.2} rad exceeds max_step_toe_in {:.2} rad",
+            p.max_step_toe_in
+        ));
+    }
     let dz = to.z - stance.z;
     if dz.abs() > p.max_step_height + 1e-9 {
         return Err(format!(
@@ -90,4 +97,34 @@ pub fn step_fits(
     }
     double_support_ok(&stance_exp.polygon_world, &to_exp.polygon_world, p)
         .map_err(|_| Misfit::Support)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A foot may turn out by `max_step_yaw` but in only by `max_step_toe_in`, on
+    /// either side: toe-in is what runs the hips' yaw into their inward limits.
+    #[test]
+    fn toe_in_has_its_own_smaller_limit() {
+        let p = PlannerParameters::default();
+        assert!(p.max_step_toe_in < p.max_step_yaw);
+        let stance_right = FootPose::new(0.0, -0.125, 0.0, 0.1);
+        let stance_left = FootPose::new(0.0, 0.125, 0.0, 0.1);
+        let turned = |stance: &FootPose, side: Side, toe_in: f64| {
+            // the left foot turns in clockwise, the right counter-clockwise
+            let yaw = stance.yaw - side.sign() * toe_in;
+            let at = stance.offset(0.2, side.sign() * 0.25, 0.0);
+            FootPose { yaw, ..at }
+        };
+        for (stance, side) in [(stance_right, Side::Left), (stance_left, Side::Right)] {
+            let inward = |a: f64| check_reach(&stance, side, &turned(&stance, side, a), &p);
+            assert!(inward(p.max_step_toe_in - 0.01).is_ok(), "{side:?}");
+            let err = inward(p.max_step_toe_in + 0.01).unwrap_err();
+            assert!(err.contains("max_step_toe_in"), "{side:?}: {err}");
+            // turning out as far as max_step_yaw is fine
+            assert!(inward(-(p.max_step_yaw - 0.01)).is_ok(), "{side:?}");
+            assert!(inward(-(p.max_step_yaw + 0.01)).is_err(), "{side:?}");
+        }
+    }
 }
