@@ -77,6 +77,9 @@ struct Outcome {
     line_offset_m: Vec<f64>,
 }
 
+/// The session `foothold run` would start, with this row's settings: the sim, estimator
+/// and controller at its lockstep niceness (`LOCKSTEP_NICE`, 10), so the planner is not
+/// starved by two lockstep sessions on two cores.
 fn session_file(dir: &Path, scenario: &str, row: &Row) -> Result<PathBuf> {
     let bin = |n: &str| -> Result<String> { Ok(bin_path(n)?.display().to_string()) };
     let mut controller_args = String::new();
@@ -95,12 +98,15 @@ fn session_file(dir: &Path, scenario: &str, row: &Row) -> Result<PathBuf> {
 name = "sim"
 command = "{sim}"
 args = ["--scenario", "{scenario}"]
+nice = 10
 [[process]]
 name = "estimator"
 command = "{estimator}"
+nice = 10
 [[process]]
 name = "controller"
 command = "{controller}"
+nice = 10
 {controller_args}
 [[process]]
 name = "planner"

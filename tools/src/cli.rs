@@ -26,7 +26,9 @@ pub enum Command {
     /// Start a session (sim, estimator, controller, planner) and watch it.
     ///
     /// Each process runs in its own process group with its output in
-    /// RUN_DIR/<name>.log, and is restarted on failure by its policy. The
+    /// RUN_DIR/<name>.log, and is restarted on failure by its policy. In
+    /// lockstep the sim, estimator and controller run at nice 10, so the
+    /// planner is not starved by a loop that steps as fast as it can. The
     /// live table shows state, health from PROCESS_STATUS, loop rate and
     /// restarts. On a scenario with a goal the launcher requests a plan,
     /// commits it and follows the walk; at the end it writes an LCM log, a

@@ -80,6 +80,13 @@ pub const HOLDS_THE_ROBOT: [&str; 2] = ["estimator", "controller"];
 /// command streams (GLib regex, anchored by liblcm).
 pub const LOG_CHANNELS: &str = "(?!ATLAS_STATE$|ATLAS_COMMAND$).*";
 
+/// Niceness of the sim, estimator and controller in lockstep. They step as fast as the
+/// machine lets them, and at equal priority they left the planner a fraction of a core:
+/// a `random-lines` plan that takes 0.5 to 2 s on an idle core took 12 s and more (out of
+/// its budget) beside another session on two cores. Sim time does not care how fast the
+/// lockstep loop runs; in real time (`--realtime`) they keep the default priority.
+pub const LOCKSTEP_NICE: i32 = 10;
+
 /// The default process list: the four robot processes, found next to this
 /// executable or on $PATH.
 pub fn default_specs(
@@ -93,6 +100,9 @@ pub fn default_specs(
             format!("the {name} binary is needed; build it with `cargo build --release -p {name}` or pass --bin-dir")
         })?;
         let mut spec = ProcessSpec::new(name, program).restart(RestartPolicy::on_failure_default());
+        if !args.realtime && name != "planner" {
+            spec = spec.nice(LOCKSTEP_NICE);
+        }
         if name == "sim" {
             spec = spec.args(["--scenario", scenario]);
             if args.realtime {

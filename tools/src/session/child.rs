@@ -77,6 +77,7 @@ pub fn spawn(spec: &ProcessSpec, lcm_url: &str, log_path: &Path) -> Result<Child
         .map_err(io(format!("duplicating log {}", log_path.display())))?;
 
     let parent = std::process::id() as libc::pid_t;
+    let nice = spec.nice;
     let mut cmd = Command::new(&spec.program);
     cmd.args(&spec.args)
         .env("LCM_DEFAULT_URL", lcm_url)
@@ -86,7 +87,7 @@ pub fn spawn(spec: &ProcessSpec, lcm_url: &str, log_path: &Path) -> Result<Child
         .stderr(log_err)
         .process_group(0);
     // SAFETY: the closure runs between fork and exec and calls only
-    // async-signal-safe functions (prctl, getppid); it allocates nothing.
+    // async-signal-safe functions (prctl, getppid, setpriority); it allocates nothing.
     unsafe {
         cmd.pre_exec(move || {
             if libc::prctl(
@@ -102,6 +103,13 @@ pub fn spawn(spec: &ProcessSpec, lcm_url: &str, log_path: &Path) -> Result<Child
             // The launcher may have died between fork and prctl.
             if libc::getppid() != parent {
                 return Err(std::io::Error::other("launcher exited during spawn"));
+            }
+            // Relative to the launcher's own niceness, as nice(1) does.
+            if nice != 0 {
+                let own = libc::getpriority(libc::PRIO_PROCESS, 0);
+                if libc::setpriority(libc::PRIO_PROCESS, 0, own + nice) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
             }
             Ok(())
         });
@@ -126,4 +134,29 @@ pub fn signal_group(pgid: u32, sig: i32) -> bool {
 /// Whether any process of the group `pgid` still exists (zombies included).
 pub fn group_alive(pgid: u32) -> bool {
     signal_group(pgid, 0)
+}
+
+#[cfg(test)]
+mod nice_tests {
+    use super::*;
+
+    /// The kernel reports the niceness the spec asked for on the spawned process.
+    #[test]
+    fn a_spawned_process_runs_at_its_niceness() {
+        let dir = std::env::temp_dir().join(format!("foothold-nice-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for nice in [0, 7] {
+            let spec = ProcessSpec::new("sleeper", "/bin/sleep")
+                .args(["5"])
+                .nice(nice);
+            let mut child = spawn(&spec, "udpm://239.255.76.67:7667?ttl=0", &dir.join("s.log"))
+                .expect("spawn sleep");
+            let own = unsafe { libc::getpriority(libc::PRIO_PROCESS, 0) };
+            let got = unsafe { libc::getpriority(libc::PRIO_PROCESS, child.id()) };
+            let _ = child.kill();
+            let _ = child.wait();
+            assert_eq!(got, own + nice, "niceness of the child");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

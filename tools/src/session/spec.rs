@@ -91,6 +91,9 @@ pub struct ProcessSpec {
     /// Extra environment on top of the launcher's (LCM_DEFAULT_URL is always set).
     pub env: Vec<(String, String)>,
     pub restart: RestartPolicy,
+    /// How much lower the process's scheduling priority is than the launcher's (a nice
+    /// increment, 0 to 19).
+    pub nice: i32,
 }
 
 impl ProcessSpec {
@@ -101,6 +104,7 @@ impl ProcessSpec {
             args: Vec::new(),
             env: Vec::new(),
             restart: RestartPolicy::Never,
+            nice: 0,
         }
     }
 
@@ -115,6 +119,11 @@ impl ProcessSpec {
 
     pub fn restart(mut self, policy: RestartPolicy) -> Self {
         self.restart = policy;
+        self
+    }
+
+    pub fn nice(mut self, nice: i32) -> Self {
+        self.nice = nice;
         self
     }
 
@@ -142,6 +151,7 @@ impl ProcessSpec {
 /// command = "sim"            # a name next to this executable or on $PATH, or a path
 /// args = ["--lockstep"]
 /// restart = "on-failure"     # or "never"
+/// nice = 10                  # a nice increment, 0 to 19 (default 0)
 /// max_restarts = 3
 /// backoff_s = 0.5
 /// ```
@@ -163,6 +173,8 @@ pub struct ProcessEntry {
     pub env: std::collections::BTreeMap<String, String>,
     #[serde(default = "default_restart")]
     pub restart: String,
+    #[serde(default)]
+    pub nice: i32,
     pub max_restarts: Option<u32>,
     pub backoff_s: Option<f64>,
     pub max_backoff_s: Option<f64>,
@@ -215,6 +227,12 @@ impl SessionFile {
                     )))
                 }
             };
+            if !(0..=19).contains(&e.nice) {
+                return Err(SessionError::SessionFile(format!(
+                    "process {:?}: nice must be 0 to 19 (raising priority needs privileges), got {}",
+                    e.name, e.nice
+                )));
+            }
             let program = search.find(&e.command)?;
             specs.push(ProcessSpec {
                 name: e.name,
@@ -222,6 +240,7 @@ impl SessionFile {
                 args: e.args,
                 env: e.env.into_iter().collect(),
                 restart,
+                nice: e.nice,
             });
         }
         check_names(&specs)?;
@@ -375,6 +394,7 @@ mod tests {
             name = "b"
             command = "sleep"
             restart = "never"
+            nice = 10
             "#,
         )
         .unwrap();
@@ -389,6 +409,17 @@ mod tests {
             }
         ));
         assert_eq!(specs[1].restart, RestartPolicy::Never);
+        assert_eq!((specs[0].nice, specs[1].nice), (0, 10));
+        for nice in [-1, 20] {
+            let e = SessionFile::parse(&format!(
+                "[[process]]\nname='a'\ncommand='sleep'\nnice={nice}"
+            ))
+            .unwrap()
+            .into_specs(&search)
+            .unwrap_err()
+            .to_string();
+            assert!(e.contains("nice must be 0 to 19"), "{e}");
+        }
 
         let bad = SessionFile::parse("[[process]]\nname='a'\ncommand='sleep'\nrestart='always'")
             .unwrap()
