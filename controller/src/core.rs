@@ -151,13 +151,11 @@ impl JointCommand {
     }
 }
 
-/// Event counters, reported in CONTROLLER_STATUS (`qp_not_optimal` in the log only).
+/// Event counters, reported in CONTROLLER_STATUS.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Counters {
     pub ticks: i64,
     pub qp_failures: i64,
-    /// Ticks whose QP ended within its bounds short of the optimum.
-    pub qp_not_optimal: i64,
     pub nonfinite_rejected: i64,
     pub stale_state_events: i64,
     pub safe_mode_entries: i64,
@@ -690,9 +688,6 @@ impl ControllerCore {
                 cop_qp += p.coords.xy() * wb.normal_force_qp[side];
                 fz_qp += wb.normal_force_qp[side];
             }
-        }
-        if !wb.qp_active_set_optimal {
-            self.counters.qp_not_optimal += 1;
         }
         self.report = TickReport {
             cop_qp_world: if fz_qp > 0.0 {

@@ -208,10 +208,9 @@ pub fn run(core: &mut ControllerCore, settings: IoSettings, stop: &AtomicBool) -
         }
     }
     eprintln!(
-        "controller: tick (state in to command out): {}; QP solve: {}; QP within bounds but short of the optimum (held v̇ bounds not released) in {} ticks",
+        "controller: tick (state in to command out): {}; QP solve: {}",
         tick_stats.summary(),
-        qp_stats.summary(),
-        core.counters.qp_not_optimal
+        qp_stats.summary()
     );
     Ok(())
 }

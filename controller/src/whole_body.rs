@@ -176,9 +176,6 @@ pub struct WholeBodyOutput {
     pub swing_acceleration: Option<(Vector3<f64>, Vector3<f64>)>,
     pub qp_iterations: u32,
     pub qp_solve_us: f64,
-    /// False when the QP's v̇ bound active set stopped short of the optimum (see
-    /// `QpSolverSettings::max_release_rounds`).
-    pub qp_active_set_optimal: bool,
     /// |floating-base rows of τ|: ≈ 0 when forces and v̇ are consistent.
     pub base_residual: f64,
     /// Joints whose inverse-dynamics torque exceeded the effort limit this tick (bit j).
@@ -292,7 +289,6 @@ impl WholeBodyController {
                 cmp_qp: Vector2::zeros(),
                 swing_acceleration: None,
                 qp_iterations: 0,
-                qp_active_set_optimal: true,
                 qp_solve_us: 0.0,
                 base_residual: 0.0,
                 saturated: 0,
@@ -649,7 +645,6 @@ impl WholeBodyController {
             (chosen, asked)
         });
         out.qp_iterations = sol.qp.iterations;
-        out.qp_active_set_optimal = sol.qp.active_set_optimal;
         out.qp_solve_us = sol.qp.total_time_s * 1e6;
         Ok(&self.output)
     }

@@ -168,20 +168,24 @@ fn reused_solvers_take_updates_and_stay_at_the_optimum() {
     check_against_reference("reduced (updated)", &r, &x_of(&s), s.objective);
 }
 
-#[test]
-fn an_active_vdot_bound_is_enforced_by_re_solving() {
-    let r = ReferenceQp::load();
+/// The reference QP with both bounds of the `k` joint coordinates of largest |v̇| at the
+/// reference tightened to half of it, so the unconstrained elimination violates them.
+fn with_largest_vdot_halved(r: &ReferenceQp, k: usize) -> WbcQp {
     let mut qp = r.structured();
-    // Coordinates with the largest |v̇| at the reference: tighten both bounds there to
-    // half of it, so the unconstrained elimination would violate them.
     let mut order: Vec<usize> = (6..r.nv).collect();
     order.sort_by(|&a, &b| r.x_ref[b].abs().total_cmp(&r.x_ref[a].abs()));
-    let tightened = &order[..3];
-    for &i in tightened {
+    for &i in &order[..k] {
         let limit = 0.5 * r.x_ref[i].abs();
         qp.vdot_min[i] = -limit;
         qp.vdot_max[i] = limit;
     }
+    qp
+}
+
+#[test]
+fn an_active_vdot_bound_is_enforced_by_re_solving() {
+    let r = ReferenceQp::load();
+    let qp = with_largest_vdot_halved(&r, 3);
     let settings = QpSolverSettings::default();
     let dense = DenseSolve::new(settings.clone())
         .solve(&qp)
@@ -240,31 +244,26 @@ fn a_held_bound_that_stops_binding_is_released() {
     check_against_reference("reduced (released)", &r, &x_of(&s), s.objective);
 }
 
-/// Past `max_release_rounds` held bounds stay held: the solve still ends within every
-/// bound, says it is not optimal, and costs more than the optimum, instead of failing
-/// the tick (adding and releasing had cycled past the cap on `random-lines`).
+/// Past `max_release_rounds` every held bound that pushes the wrong way is released at
+/// once, then bounds are only added: from a tight problem's active set the solve still
+/// reaches the optimum within every bound, in fewer re-solves than one release at a time.
 #[test]
-fn after_its_release_rounds_the_active_set_only_grows_and_ends_within_bounds() {
+fn after_its_release_rounds_the_active_set_lets_go_at_once_and_then_only_grows() {
     let r = ReferenceQp::load();
-    let mut tight = r.structured();
-    let mut order: Vec<usize> = (6..r.nv).collect();
-    order.sort_by(|&a, &b| r.x_ref[b].abs().total_cmp(&r.x_ref[a].abs()));
-    for &i in &order[..3] {
-        tight.vdot_min[i] = -0.5 * r.x_ref[i].abs();
-        tight.vdot_max[i] = 0.5 * r.x_ref[i].abs();
-    }
-    let no_release = QpSolverSettings {
+    let tight = with_largest_vdot_halved(&r, 3);
+    let at_once = QpSolverSettings {
         max_release_rounds: 1,
         ..QpSolverSettings::default()
     };
-    for (settings, optimal) in [(no_release, false), (QpSolverSettings::default(), true)] {
+    let mut solves = Vec::new();
+    for settings in [at_once, QpSolverSettings::default()] {
         let mut reduced = ReducedSolve::new(settings);
         let held = reduced.solve(&tight).expect("tight").active_vdot_bounds;
-        assert!(held >= 1);
+        assert!(held >= 2, "{held} bounds held");
         // Back to the original bounds, starting from the tight problem's active set.
         let qp = r.structured();
         let s = reduced.solve(&qp).expect("never a failure").clone();
-        assert_eq!(s.active_set_optimal, optimal);
+        assert_eq!(s.active_vdot_bounds, 0);
         for i in 0..r.nv {
             assert!(
                 s.vdot[i] >= qp.vdot_min[i] - 1e-7 && s.vdot[i] <= qp.vdot_max[i] + 1e-7,
@@ -272,19 +271,14 @@ fn after_its_release_rounds_the_active_set_only_grows_and_ends_within_bounds() {
                 s.vdot[i]
             );
         }
-        if optimal {
-            assert_eq!(s.active_vdot_bounds, 0);
-            check_against_reference("reduced (released)", &r, &x_of(&s), s.objective);
-        } else {
-            assert_eq!(s.active_vdot_bounds, held, "nothing released");
-            assert!(
-                s.objective > r.objective_ref * (1.0 + OBJ_REL_TOL),
-                "held bounds cost something: {} vs {}",
-                s.objective,
-                r.objective_ref
-            );
-        }
+        check_against_reference("reduced (released)", &r, &x_of(&s), s.objective);
+        solves.push((held, s.solves));
     }
+    let [(_, at_once), (held, one_by_one)] = solves[..] else {
+        unreachable!()
+    };
+    assert_eq!(one_by_one as usize, held + 1, "one release per re-solve");
+    assert!(at_once < one_by_one, "{at_once} re-solves at once");
 }
 
 #[test]

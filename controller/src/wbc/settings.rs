@@ -37,10 +37,12 @@ pub struct QpSolverSettings {
     pub vdot_bound_tolerance: f64,
     /// Cap on the re-solves of the v̇ bound active set within one tick.
     pub max_active_set_rounds: u32,
-    /// Re-solves in which a held v̇ bound may still be released. After them the active
-    /// set only grows, so it settles within bounds, if not at the optimum: adding and
-    /// releasing bounds by turns had cycled past the cap, and the failed ticks sent the
-    /// controller to safe damping mid-swing (`random-lines`, 3 of 5 falls).
+    /// Re-solves in which held v̇ bounds are released one at a time. After them every
+    /// held bound pushing the wrong way is released at once and bounds are only added;
+    /// a set still unsettled then fails the tick. Releasing one at a time had cycled
+    /// past the cap, and ten failed ticks in a row sent the controller to safe damping
+    /// mid-swing (`random-lines`, 3 of 5 falls). Returning the unsettled set's solution
+    /// instead gave bad commands in the second before 4 of 4 falls on `lines`.
     pub max_release_rounds: u32,
     /// Accept clarabel's `AlmostSolved` (reduced accuracy) as a solution.
     pub accept_almost_solved: bool,

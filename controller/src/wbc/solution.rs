@@ -17,9 +17,6 @@ pub struct QpSolution {
     pub solves: u32,
     /// v̇ bounds held active in the final solve (reduced path).
     pub active_vdot_bounds: usize,
-    /// False when the reduced path stopped releasing held bounds before every held bound
-    /// pushed the right way: v̇ is within its bounds, the objective above the optimum.
-    pub active_set_optimal: bool,
     /// Time inside clarabel's `solve` (s), summed.
     pub clarabel_time_s: f64,
     /// Whole solve call, including setup/elimination (s).
@@ -36,7 +33,6 @@ impl QpSolution {
             iterations: 0,
             solves: 0,
             active_vdot_bounds: 0,
-            active_set_optimal: true,
             clarabel_time_s: 0.0,
             total_time_s: 0.0,
         }
@@ -56,7 +52,6 @@ impl QpSolution {
         self.iterations = other.iterations;
         self.solves = other.solves;
         self.active_vdot_bounds = other.active_vdot_bounds;
-        self.active_set_optimal = other.active_set_optimal;
         self.clarabel_time_s = other.clarabel_time_s;
         self.total_time_s = other.total_time_s;
     }

@@ -13,8 +13,9 @@
 //! and the problem is re-solved; a held bound whose multiplier has the wrong sign is
 //! released. The loop ends when v̇ is within all bounds and every held bound pushes the
 //! right way, which are the KKT conditions of the full QP, bounds included. After
-//! `max_release_rounds` re-solves nothing is released any more, so the loop ends within
-//! the bounds even where adding and releasing would cycle. K carries
+//! `max_release_rounds` re-solves every wrong-signed bound is released at once and then
+//! bounds are only added, which settles most sets that releasing one at a time would
+//! cycle through; one still unsettled then fails the tick. K carries
 //! over to the next tick as a warm start. An optional ρ ≤ ρ_max is handled the same
 //! lazily: its rows join the problem the first time a solution exceeds it.
 
@@ -320,7 +321,6 @@ impl ReducedSolve {
         let out = &mut self.solution;
         out.iterations = 0;
         out.solves = 0;
-        out.active_set_optimal = true;
         out.clarabel_time_s = 0.0;
         let mut result = self.solve_active_set(qp, start);
         if matches!(result, Ok(false)) {
@@ -363,6 +363,7 @@ impl ReducedSolve {
         let out = &mut self.solution;
         let tol = self.settings.vdot_bound_tolerance;
         let g_scale = 1e-9 * qp.g_vdot.amax().max(1.0);
+        let mut growth_only = false;
         loop {
             if out.solves >= self.settings.max_active_set_rounds {
                 return Err(WbcError::ActiveSetLimit(out.solves));
@@ -446,13 +447,21 @@ impl ReducedSolve {
             if added {
                 continue;
             }
-            match most_wrong_multiplier(work, qp, y, &out.vdot, g_scale) {
-                None => break,
-                Some(_) if out.solves >= self.settings.max_release_rounds => {
-                    out.active_set_optimal = false;
-                    break;
+            if growth_only {
+                // Still a bound pushing the wrong way: the set did not settle, and a
+                // command from it had preceded falls on `lines`; the tick fails.
+                if most_wrong_multiplier(work, qp, y, &out.vdot, g_scale, false).is_some() {
+                    return Err(WbcError::ActiveSetLimit(out.solves));
                 }
-                Some((i, _)) => work.held[i] = Held::Free,
+                break;
+            }
+            // Late in the tick every wrong-signed bound goes at once, and from then on
+            // bounds are only added: releasing one at a time had cycled.
+            let late = out.solves >= self.settings.max_release_rounds;
+            match most_wrong_multiplier(work, qp, y, &out.vdot, g_scale, late) {
+                None => break,
+                Some(_) if late => growth_only = true,
+                Some(i) => work.held[i] = Held::Free,
             }
         }
         out.active_vdot_bounds = work.held.iter().filter(|h| **h != Held::Free).count();
@@ -462,19 +471,21 @@ impl ReducedSolve {
     }
 }
 
-/// The held bound whose multiplier has the most wrong sign, if any beyond `g_scale`.
-/// λ = L_S⁻ᵀ y; the multiplier of a held v̇_i is (H v̇ + g − E_vᵀ λ)_i.
+/// The held bound whose multiplier has the most wrong sign, if any beyond `g_scale`;
+/// with `free_all` every such bound is let go. λ = L_S⁻ᵀ y; the multiplier of a held
+/// v̇_i is (H v̇ + g − E_vᵀ λ)_i.
 fn most_wrong_multiplier(
     work: &mut Workspace,
     qp: &WbcQp,
     y: &[f64],
     vdot: &DVector<f64>,
     g_scale: f64,
-) -> Option<(usize, f64)> {
+    free_all: bool,
+) -> Option<usize> {
     let (nv, n_eq) = (work.shape.nv, work.shape.n_eq);
     work.lambda.copy_from_slice(y);
     solve_lower_transpose_in_place(&work.s_chol, &mut work.lambda);
-    let mut release: Option<(usize, f64)> = None;
+    let mut most: Option<(usize, f64)> = None;
     for i in 0..nv {
         let sign = match work.held[i] {
             Held::Free => continue,
@@ -489,9 +500,14 @@ fn most_wrong_multiplier(
             r_i -= qp.eq_vdot[(r, i)] * work.lambda[r];
         }
         let wrong = -sign * r_i;
-        if wrong > g_scale && release.is_none_or(|(_, w)| wrong > w) {
-            release = Some((i, wrong));
+        if wrong > g_scale {
+            if free_all {
+                work.held[i] = Held::Free;
+            }
+            if most.is_none_or(|(_, w)| wrong > w) {
+                most = Some((i, wrong));
+            }
         }
     }
-    release
+    most.map(|(i, _)| i)
 }
