@@ -42,7 +42,7 @@ pub struct QpSolverSettings {
     /// a set still unsettled then fails the tick. Releasing one at a time had cycled
     /// past the cap, and ten failed ticks in a row sent the controller to safe damping
     /// mid-swing (`random-lines`, 3 of 5 falls). Returning the unsettled set's solution
-    /// instead gave bad commands in the second before 4 of 4 falls on `lines`.
+    /// instead gave bad commands in the 1.5 s before 4 of 4 falls on `lines`.
     pub max_release_rounds: u32,
     /// Accept clarabel's `AlmostSolved` (reduced accuracy) as a solution.
     pub accept_almost_solved: bool,
