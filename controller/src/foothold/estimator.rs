@@ -244,8 +244,10 @@ impl FootholdEstimator {
         self.grid.add(&cop);
     }
 
-    fn history_ordered(&self, out: &mut [Vector2<f64>; HISTORY]) -> usize {
-        let n = self.history_len;
+    /// The newest CoP samples, oldest first, as many as fit in `out` and there are;
+    /// returns how many.
+    fn history_newest(&self, out: &mut [Vector2<f64>]) -> usize {
+        let n = self.history_len.min(out.len());
         let start = (self.history_head + HISTORY - n) % HISTORY;
         for (i, o) in out.iter_mut().take(n).enumerate() {
             *o = self.history[(start + i) % HISTORY];
@@ -396,15 +398,8 @@ impl FootholdEstimator {
     fn follow_cop_across_line(&mut self) {
         // only the newest samples count: copy those, oldest first
         let mut buf = [Vector2::zeros(); MAX_WATCH_WINDOW];
-        let k = self
-            .settings
-            .line_watch
-            .window
-            .min(MAX_WATCH_WINDOW)
-            .min(self.history_len);
-        for (i, b) in buf.iter_mut().take(k).enumerate() {
-            *b = self.history[(self.history_head + HISTORY - k + i) % HISTORY];
-        }
+        let window = self.settings.line_watch.window.min(MAX_WATCH_WINDOW);
+        let k = self.history_newest(&mut buf[..window]);
         let Some(shift) = shift_to_cops(&self.settings.line_watch, &self.foothold, &buf[..k])
         else {
             return;
@@ -430,7 +425,7 @@ impl FootholdEstimator {
             return;
         }
         let mut buf = [Vector2::zeros(); HISTORY];
-        let n = self.history_ordered(&mut buf);
+        let n = self.history_newest(&mut buf);
         let Some(fit) = fit_line(&buf[..n], self.settings.line_fit_decay) else {
             return;
         };
