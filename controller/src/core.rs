@@ -35,6 +35,10 @@ pub struct SafetySettings {
     pub fall_height_drop: f64,
     /// Fraction of the ankle effort limits the contact forces may ask for.
     pub ankle_torque_margin: f64,
+    /// The QP keeps each support foot's contact moments about its ankle within those
+    /// limits (rows on ρ); off, only the contact points and the CMP's support are
+    /// clipped to what the measured F_z allows, which a sideways force misses.
+    pub ankle_torque_in_qp: bool,
 }
 
 impl Default for SafetySettings {
@@ -44,6 +48,7 @@ impl Default for SafetySettings {
             damping_per_effort: 0.1,
             fall_height_drop: 0.35,
             ankle_torque_margin: 0.85,
+            ankle_torque_in_qp: true,
         }
     }
 }
@@ -648,6 +653,11 @@ impl ControllerCore {
             },
             com_height,
             yaw: self.yaw,
+            ankle_torque_limits: self
+                .settings
+                .safety
+                .ankle_torque_in_qp
+                .then_some(self.ankle_limits),
         };
         let wb = self.whole_body.solve(state, &desired)?;
         if wb.saturated != 0 && self.debug_saturation {

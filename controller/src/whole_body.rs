@@ -11,15 +11,16 @@ use crate::robot_state::RobotState;
 use crate::walking::{Side, SwingSample};
 use crate::wbc::inverse_dynamics::ContactForce;
 use crate::wbc::{
-    inverse_dynamics, FootContact, JointLimits, MomentumWeight, MotionTask, TaskKind, WbcError,
-    WbcInput, WbcSettings, WbcSolution, WholeBodyQp,
+    inverse_dynamics, AnkleTorqueLimit, FootContact, JointLimits, MomentumWeight, MotionTask,
+    TaskKind, WbcError, WbcInput, WbcSettings, WbcSolution, WholeBodyQp,
 };
 use model::atlas::{self, JOINT_NAMES, NUM_JOINTS};
 use model::frames::ReferenceFrame;
 use model::nalgebra::Matrix6xX;
 use model::{Data, Model};
 use nalgebra::{
-    DMatrix, DVector, Isometry3, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3, Vector6,
+    DMatrix, DVector, Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3,
+    Vector6,
 };
 use serde::{Deserialize, Serialize};
 
@@ -46,6 +47,8 @@ pub struct WholeBodyGains {
     /// point, which is a hinge the contact forces cannot hold.
     pub foot_flat_kp: f64,
     pub foot_flat_kd: f64,
+    /// QP weight of a foot-flat foot's angular rows (the support foot weight elsewhere).
+    pub foot_flat_weight: f64,
     pub pelvis_kp: f64,
     pub pelvis_kd: f64,
     pub chest_kp: f64,
@@ -77,6 +80,7 @@ impl Default for WholeBodyGains {
             poor_stance_torso_weight_scale: 0.1,
             foot_flat_kp: 200.0,
             foot_flat_kd: 28.0,
+            foot_flat_weight: 50.0,
             pelvis_kp: 100.0,
             pelvis_kd: 20.0,
             chest_kp: 100.0,
@@ -153,6 +157,9 @@ pub struct WholeBodyDesired {
     pub com_height: f64,
     /// Heading of the pelvis and chest [rad].
     pub yaw: f64,
+    /// What a support foot's contact moments about its ankle may reach, [pitch (aky),
+    /// roll (akx)] [N m]; `None` leaves them to the effort clamp.
+    pub ankle_torque_limits: Option<[f64; 2]>,
 }
 
 #[derive(Clone, Debug)]
@@ -189,6 +196,8 @@ pub struct WholeBodyController {
     qp: WholeBodyQp,
     input: WbcInput,
     sole_frames: [usize; 2],
+    /// The ankle joints' centre (the foot body's origin) in each sole frame.
+    ankle_in_sole: [Vector3<f64>; 2],
     pelvis_frame: usize,
     chest_frame: usize,
     jac: [Matrix6xX<f64>; 4],
@@ -257,6 +266,7 @@ impl WholeBodyController {
             frame(&model, atlas::Side::Left.sole_frame())?,
             frame(&model, atlas::Side::Right.sole_frame())?,
         ];
+        let ankle_in_sole = sole_frames.map(|f| model.frames[f].placement.inverse().trans);
         let pelvis_frame = frame(&model, "pelvis")?;
         let chest_frame = frame(&model, "utorso")?;
         let data = Data::new(&model);
@@ -266,6 +276,7 @@ impl WholeBodyController {
             qp,
             input,
             sole_frames,
+            ankle_in_sole,
             pelvis_frame,
             chest_frame,
             jac: std::array::from_fn(|_| Matrix6xX::zeros(nv)),
@@ -467,6 +478,13 @@ impl WholeBodyController {
                     task.desired[r] = -g.support_kd * v[r] - self.jdot_v[side][r];
                 }
                 // On a line or a point it would roll: hold it flat.
+                let flat_weight = match desired.foot_flat[side] {
+                    Some(_) => g.foot_flat_weight,
+                    None => settings.support_foot_weight,
+                };
+                for r in 3..6 {
+                    task.weight[r] = flat_weight;
+                }
                 if let Some(flat) = desired.foot_flat[side] {
                     let m = self.data.o_m_f[self.sole_frames[side]];
                     let err = rotation_error(
@@ -542,10 +560,17 @@ impl WholeBodyController {
                 num_points: 4,
                 cop_desired_sole: desired.cop_desired_sole[side]
                     .filter(|_| desired.in_contact[side]),
+                ankle_torque_limit: desired.ankle_torque_limits.map(|[pitch, roll]| {
+                    AnkleTorqueLimit {
+                        ankle_world: (pose * Point3::from(self.ankle_in_sole[side])).coords,
+                        roll,
+                        pitch,
+                    }
+                }),
                 ..FootContact::default()
             };
             for (p, c) in desired.contact_points_sole[side].iter().enumerate() {
-                foot.points_world[p] = (pose * nalgebra::Point3::new(c.x, c.y, 0.0)).coords;
+                foot.points_world[p] = (pose * Point3::new(c.x, c.y, 0.0)).coords;
             }
         }
         for j in 0..NUM_JOINTS {
@@ -712,6 +737,7 @@ mod tests {
             momentum_weight: MomentumWeight::Normal,
             com_height: kin.com.z,
             yaw: 0.0,
+            ankle_torque_limits: None,
         };
         wb.solve(&state, &desired).unwrap().vdot_joints[joint("l_leg_akx")]
     }
@@ -732,6 +758,68 @@ mod tests {
             without.abs() < 0.2 * with.abs(),
             "without foot flat: {without} rad/s^2"
         );
+    }
+
+    /// Atlas in single support on its right foot, standing on a line along the sole 5 cm
+    /// to the left of the ankle, asked for a sideways momentum rate; the right ankle
+    /// roll and pitch torques that inverse dynamics (RNEA with the QP's forces) asks for.
+    fn right_ankle_torques_on_a_line_beside_the_ankle(limits: Option<[f64; 2]>) -> [f64; 2] {
+        let mut state = standing_state();
+        state.q[7 + joint("l_leg_hpy")] = -0.35;
+        state.q[7 + joint("l_leg_kny")] = 0.7;
+        state.q[7 + joint("l_leg_aky")] = -0.35;
+        state.feet = [
+            FootForce {
+                fz: 0.0,
+                cop_sole: None,
+            },
+            FootForce {
+                fz: 1500.0,
+                cop_sole: Some(Vector2::new(0.0, 0.05)),
+            },
+        ];
+        let mut wb =
+            WholeBodyController::new(WholeBodyGains::default(), WbcSettings::default()).unwrap();
+        let kin = wb.update_kinematics(&state).unwrap();
+        let line = crate::foothold::contact_points::contact_points(&ConvexPolygon::hull(&[
+            Vector2::new(-0.09, 0.05),
+            Vector2::new(0.13, 0.05),
+        ]));
+        let desired = WholeBodyDesired {
+            in_contact: [false, true],
+            contact_points_sole: [line, line],
+            cop_desired_sole: [None; 2],
+            foot_flat: [None, Some(kin.sole_pose[1].rotation)],
+            swing: None,
+            swing_lands_on_hinge: false,
+            momentum_rate_xy: Vector2::new(0.0, 150.0),
+            momentum_weight: MomentumWeight::High,
+            com_height: kin.com.z,
+            yaw: 0.0,
+            ankle_torque_limits: limits,
+        };
+        let out = wb.solve(&state, &desired).unwrap();
+        [
+            out.tau_requested[joint("r_leg_aky")],
+            out.tau_requested[joint("r_leg_akx")],
+        ]
+    }
+
+    /// The QP's ankle rows: with the weight on a line 5 cm beside the ankle, the ankle
+    /// roll asked for is about F_z · 5 cm, over its 45 N m, unless the QP bounds the
+    /// contact moments about the ankle; then what inverse dynamics asks of the joint
+    /// (computed apart, from the whole model) stays within the bound but for the foot's
+    /// own inertia.
+    #[test]
+    fn the_qp_keeps_the_ankle_torques_within_their_limits() {
+        let limits = [0.85 * 92.0, 0.85 * 45.0];
+        let free = right_ankle_torques_on_a_line_beside_the_ankle(None);
+        let bounded = right_ankle_torques_on_a_line_beside_the_ankle(Some(limits));
+        eprintln!("ankle [pitch, roll] torques: free {free:.1?}, bounded {bounded:.1?} N m");
+        assert!(free[1].abs() > 45.0, "the free roll {:.1} N m", free[1]);
+        for (t, l) in bounded.iter().zip(limits) {
+            assert!(t.abs() <= l + 1.0, "{t:.1} N m against a limit of {l:.1}");
+        }
     }
 
     /// Atlas in single support on its right foot, the left swinging towards a spot 3 cm
@@ -771,6 +859,7 @@ mod tests {
             momentum_weight: MomentumWeight::High,
             com_height: kin.com.z,
             yaw: 0.0,
+            ankle_torque_limits: None,
         };
         let out = wb.solve(&state, &desired).unwrap();
         let (chosen, asked) = out.swing_acceleration.expect("a swing foot");

@@ -366,3 +366,54 @@ fn a_binding_rho_max_is_enforced_by_the_reduced_path() {
         .clone();
     check_against_reference("reduced (rho_max rows kept)", &r, &x_of(&s), s.objective);
 }
+
+/// G ρ ≤ h rows (the ankle torque limits use them): a row that cuts the reference
+/// optimum, the first foot's total basis magnitude held to 70 % of its reference value,
+/// binds in every path, the paths agree with each other, and the optimum costs more.
+#[test]
+fn a_rho_inequality_that_cuts_the_optimum_binds_in_every_path() {
+    let r = ReferenceQp::load();
+    let mut qp = r.structured().with_rho_inequalities(2);
+    let rho_ref = r.x_ref.rows(r.nv, qp.nrho()).into_owned();
+    let foot = controller::wbc::RHO_PER_FOOT;
+    let total: f64 = rho_ref.rows(0, foot).sum();
+    assert!(
+        total > 100.0,
+        "the first foot carries {total} N of basis magnitude"
+    );
+    qp.ineq_rho.row_mut(0).columns_mut(0, foot).fill(1.0);
+    qp.ineq_rhs[0] = 0.7 * total;
+    let solutions = solve_all(&qp);
+    for (name, s) in &solutions {
+        let g_rho = (&qp.ineq_rho * &s.rho)[0];
+        assert!(
+            (g_rho - qp.ineq_rhs[0]).abs() <= 1e-6 * total,
+            "{name}: G ρ = {g_rho} against h = {}",
+            qp.ineq_rhs[0]
+        );
+        assert!(
+            s.objective > r.objective_ref,
+            "{name}: the cut must cost something"
+        );
+        let residual = (&r.aeq * x_of(s) - &r.beq).amax();
+        assert!(residual <= 1e-6, "{name}: |Aeq x - beq|_inf = {residual:e}");
+    }
+    for w in solutions.windows(2) {
+        let dx = (x_of(&w[0].1) - x_of(&w[1].1)).amax();
+        assert!(dx <= X_TOL, "{} vs {}: {dx:e}", w[0].0, w[1].0);
+        let df = (w[0].1.objective - w[1].1.objective).abs() / w[0].1.objective.abs();
+        assert!(
+            df <= OBJ_REL_TOL,
+            "{} vs {}: objective {df:e}",
+            w[0].0,
+            w[1].0
+        );
+    }
+    // A G of the wrong width is refused before any solver runs.
+    let mut bad = qp.clone();
+    bad.ineq_rho = nalgebra::DMatrix::zeros(2, 3);
+    assert!(matches!(
+        ReducedSolve::new(QpSolverSettings::default()).solve(&bad),
+        Err(WbcError::Dimension { .. })
+    ));
+}

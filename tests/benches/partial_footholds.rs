@@ -7,7 +7,9 @@
 //! Options: `--runs N` sessions per row (default 4; `random-lines` uses seeds 1..=N),
 //! `--rows a,b` to run only some rows, `--parallel K` sessions at once (default 2),
 //! `--keep-logs` to keep a failed session's LCM log (its summary and figures stay in
-//! the temporary directory either way).
+//! the temporary directory either way), `--first-seed K` for `random-lines` seeds
+//! K..K+N−1, `--controller-config FILE` to add controller settings (TOML) to every row,
+//! for experiments (a table a row sets too is refused by the controller).
 //! Rows: the scenario families, and ablations on `lines`: `lines-no-lunging`,
 //! `lines-no-exploration`, and `lines-swing-0.4` to `lines-swing-1.0`: the swing time off
 //! a line stance (the planner's `--poor-stance-swing-time`; its default is 0.4 s, and
@@ -80,12 +82,13 @@ struct Outcome {
 /// The session `foothold run` would start, with this row's settings: the sim, estimator
 /// and controller at its lockstep niceness (`LOCKSTEP_NICE`, 10), so the planner is not
 /// starved by two lockstep sessions on two cores.
-fn session_file(dir: &Path, scenario: &str, row: &Row) -> Result<PathBuf> {
+fn session_file(dir: &Path, scenario: &str, row: &Row, extra_config: &str) -> Result<PathBuf> {
     let bin = |n: &str| -> Result<String> { Ok(bin_path(n)?.display().to_string()) };
     let mut controller_args = String::new();
-    if let Some(c) = row.controller_config {
+    let config = format!("{}\n{extra_config}", row.controller_config.unwrap_or(""));
+    if !config.trim().is_empty() {
         let p = dir.join("controller.toml");
-        std::fs::write(&p, c)?;
+        std::fs::write(&p, config)?;
         controller_args = format!(r#"args = ["--config", "{}"]"#, p.display());
     }
     let planner_args = row
@@ -123,7 +126,14 @@ command = "{planner}"
     Ok(p)
 }
 
-fn run_one(row: &Row, run: usize, port: u16, keep_logs: bool) -> Result<Outcome> {
+/// What every run of this invocation shares.
+struct Options {
+    keep_logs: bool,
+    first_seed: u64,
+    extra_config: String,
+}
+
+fn run_one(row: &Row, run: usize, port: u16, opts: &Options) -> Result<Outcome> {
     let dir = std::env::temp_dir().join(format!(
         "foothold-bench-{}-{}-{run}",
         std::process::id(),
@@ -131,14 +141,15 @@ fn run_one(row: &Row, run: usize, port: u16, keep_logs: bool) -> Result<Outcome>
     ));
     std::fs::create_dir_all(&dir)?;
     let scenario = if row.scenario == "random-lines" {
-        let s = scenario::embedded::random_lines(run as u64)?.build()?;
+        let seed = opts.first_seed + run as u64 - 1;
+        let s = scenario::embedded::random_lines(seed)?.build()?;
         let p = dir.join("scenario.toml");
         std::fs::write(&p, scenario::to_toml_string(&s)?)?;
         p.display().to_string()
     } else {
         row.scenario.to_string()
     };
-    let session = session_file(&dir, &scenario, row)?;
+    let session = session_file(&dir, &scenario, row, &opts.extra_config)?;
     let run_dir = dir.join("run");
     let out = Command::new(bin_path("foothold")?)
         .args(["--lcm-url", &format!("udpm://239.255.76.67:{port}?ttl=0")])
@@ -184,7 +195,7 @@ fn run_one(row: &Row, run: usize, port: u16, keep_logs: bool) -> Result<Outcome>
     }
     if o.success {
         let _ = std::fs::remove_dir_all(&dir);
-    } else if !keep_logs {
+    } else if !opts.keep_logs {
         // A failed session keeps its summary, plan and figures; its log (hundreds of MB
         // for a long walk) only with --keep-logs, or a big table fills the disk.
         let _ = std::fs::remove_file(run_dir.join("session.lcmlog"));
@@ -210,7 +221,14 @@ fn main() -> Result<()> {
     };
     let runs: usize = value("--runs").map_or(Ok(4), |v| v.parse())?;
     let parallel: usize = value("--parallel").map_or(Ok(2), |v| v.parse())?;
-    let keep_logs = args.iter().any(|a| a == "--keep-logs");
+    let opts = Options {
+        keep_logs: args.iter().any(|a| a == "--keep-logs"),
+        first_seed: value("--first-seed").map_or(Ok(1), |v| v.parse())?,
+        extra_config: match value("--controller-config") {
+            Some(f) => std::fs::read_to_string(&f).with_context(|| format!("reading {f}"))?,
+            None => String::new(),
+        },
+    };
     let only: Option<Vec<String>> =
         value("--rows").map(|v| v.split(',').map(str::to_string).collect());
     let rows: Vec<&Row> = ROWS
@@ -232,7 +250,8 @@ fn main() -> Result<()> {
     let next = Mutex::new(0usize);
     std::thread::scope(|scope| {
         for worker in 0..parallel {
-            let (rows, jobs, results, next, bar) = (&rows, &jobs, &results, &next, &bar);
+            let (rows, jobs, results, next, bar, opts) =
+                (&rows, &jobs, &results, &next, &bar, &opts);
             scope.spawn(move || loop {
                 let i = {
                     let mut n = next.lock().unwrap();
@@ -243,7 +262,7 @@ fn main() -> Result<()> {
                 let Some(&(r, k)) = jobs.get(i) else { break };
                 bar.set_message(format!("{} #{k}", rows[r].name));
                 let port = 17900 + 10 * worker as u16 + (i % 10) as u16;
-                let o = run_one(rows[r], k, port, keep_logs);
+                let o = run_one(rows[r], k, port, opts);
                 results.lock().unwrap()[r].push(o);
                 bar.inc(1);
             });

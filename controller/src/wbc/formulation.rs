@@ -10,6 +10,11 @@
 //!   an objective weighted 150; the equality is exact, keeps v̇ and ρ uncoupled in the
 //!   Hessian (which the reduced solve path relies on), and costs 6 rows;
 //! - ρ ≥ ρ_min for points in contact (optionally ρ ≤ ρ_max);
+//! - the ankle torque limits of a foot that has them: the moment of its contact forces
+//!   about its ankle, about the sole's x (roll) and y (pitch) axes, within ± the limit.
+//!   The foot's own inertia is neglected, so the caller leaves a margin. Without these
+//!   rows a line contact beside the ankle, or a sideways force through the ankle's
+//!   height above the sole, asked the ankle roll for more than it has;
 //! - v̇ bounds from the joint limits (`vdot_bounds`), ±vdot_max on the floating base.
 //!
 //! Costs, each (J v̇ − p)ᵀ C (J v̇ − p) as in the paper, so the QP is ½xᵀHx + gᵀx with
@@ -43,6 +48,8 @@ const NRHO: usize = FOOT_COUNT * RHO_PER_FOOT;
 const N_EQ: usize = 6;
 /// Rows of the CoP objectives (x, y per foot).
 const N_LOWRANK: usize = 2 * FOOT_COUNT;
+/// Rows of the ankle torque limits: ± roll and ± pitch per foot.
+const ANKLE_ROWS_PER_FOOT: usize = 4;
 const FLOATING_BASE_DOF: usize = 6;
 
 /// What a motion task controls; sets its default weights from `WbcSettings`.
@@ -121,6 +128,19 @@ pub struct FootContact {
     pub cop_weight: Option<[f64; 2]>,
     /// F_z for the CoP objective; `None` uses the normal force this foot got last tick.
     pub fz_previous: Option<f64>,
+    /// What this foot's ankle can hold; `None` leaves its contact moments free.
+    pub ankle_torque_limit: Option<AnkleTorqueLimit>,
+}
+
+/// The torques the ankle of a foot in contact can hold against its contact forces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AnkleTorqueLimit {
+    /// The ankle joints' centre, world.
+    pub ankle_world: Vector3<f64>,
+    /// Limit of the moment about the sole's x axis (the ankle roll) [N m].
+    pub roll: f64,
+    /// Limit of the moment about the sole's y axis (the ankle pitch) [N m].
+    pub pitch: f64,
 }
 
 impl Default for FootContact {
@@ -134,6 +154,7 @@ impl Default for FootContact {
             cop_desired_sole: None,
             cop_weight: None,
             fz_previous: None,
+            ankle_torque_limit: None,
         }
     }
 }
@@ -289,7 +310,8 @@ impl WholeBodyQp {
             solver,
             limits,
             nv,
-            qp: WbcQp::zeros(nv, NRHO, N_LOWRANK, N_EQ),
+            qp: WbcQp::zeros(nv, NRHO, N_LOWRANK, N_EQ)
+                .with_rho_inequalities(ANKLE_ROWS_PER_FOOT * FOOT_COUNT),
             solution: WbcSolution {
                 qp: QpSolution::zeros(nv, NRHO),
                 feet: [FootWrench::default(); FOOT_COUNT],
@@ -409,6 +431,8 @@ impl WholeBodyQp {
         qp.g_rho.fill(0.0);
         qp.h_rho_lowrank.fill(0.0);
         qp.rho_max.fill(s.rho_max.unwrap_or(f64::INFINITY));
+        qp.ineq_rho.fill(0.0);
+        qp.ineq_rhs.fill(1.0);
         for (f, foot) in input.feet.iter().enumerate() {
             let basis = friction_basis_world(s.mu, &foot.sole_rotation_world);
             for p in 0..MAX_POINTS_PER_FOOT {
@@ -425,6 +449,9 @@ impl WholeBodyQp {
                     }
                     qp.rho_min[j] = if active { s.rho_min } else { 0.0 };
                 }
+            }
+            if let Some(limit) = foot.ankle_torque_limit.filter(|_| foot.in_contact) {
+                add_ankle_torque_rows(qp, f, foot, &limit, &self.basis_world);
             }
             // CoP objective ‖(1/F_z) S Q_f ρ_f − r_f‖²_C with S τ = (−τ_y, τ_x) in the sole frame.
             let fz = foot.fz_previous.unwrap_or(self.fz_previous[f]);
@@ -569,8 +596,49 @@ impl WholeBodyQp {
             if let Some(fz) = &foot.fz_previous {
                 check_finite("fz_previous", std::iter::once(fz))?;
             }
+            if let Some(limit) = &foot.ankle_torque_limit {
+                check_finite("ankle_world", limit.ankle_world.iter())?;
+                let valid = |v: f64| v > 0.0 && v.is_finite();
+                if !(valid(limit.roll) && valid(limit.pitch)) {
+                    return Err(WbcError::InvalidInput(
+                        "ankle torque limits must be positive and finite",
+                    ));
+                }
+            }
         }
         Ok(())
+    }
+}
+
+/// Writes foot `f`'s rows of G ρ ≤ h: the moment of its contact forces about the ankle,
+/// m = Σ (p − a) × β ρ, projected on the sole's x and y axes, within ± the limits.
+fn add_ankle_torque_rows(
+    qp: &mut WbcQp,
+    f: usize,
+    foot: &FootContact,
+    limit: &AnkleTorqueLimit,
+    basis_world: &[Vector3<f64>; NRHO],
+) {
+    let axes = [
+        foot.sole_rotation_world.column(0).into_owned(),
+        foot.sole_rotation_world.column(1).into_owned(),
+    ];
+    let row0 = ANKLE_ROWS_PER_FOOT * f;
+    for (a, bound) in [limit.roll, limit.pitch].into_iter().enumerate() {
+        qp.ineq_rhs[row0 + 2 * a] = bound;
+        qp.ineq_rhs[row0 + 2 * a + 1] = bound;
+    }
+    for p in 0..foot.num_points.min(MAX_POINTS_PER_FOOT) {
+        let lever = foot.points_world[p] - limit.ankle_world;
+        for k in 0..RHO_PER_POINT {
+            let j = WholeBodyQp::rho_index(f, p, k);
+            let moment = lever.cross(&basis_world[j]);
+            for (a, axis) in axes.iter().enumerate() {
+                let m = axis.dot(&moment);
+                qp.ineq_rho[(row0 + 2 * a, j)] = m;
+                qp.ineq_rho[(row0 + 2 * a + 1, j)] = -m;
+            }
+        }
     }
 }
 

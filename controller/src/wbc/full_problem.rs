@@ -1,7 +1,8 @@
 //! The full QP over x = [v̇; ρ] written as a clarabel conic problem:
 //! ½xᵀPx + qᵀx, A x + s = b with s in {0}^n_eq × R₊^(bounds).
 //! Rows: centroidal dynamics (zero cone), then −x ≤ −x_min for every variable,
-//! x ≤ x_max for v̇ and (when present) for ρ. Used by the dense and reused paths.
+//! x ≤ x_max for v̇ and (when present) for ρ, then G ρ ≤ h. Used by the dense and
+//! reused paths.
 
 use clarabel::solver::SupportedConeT;
 
@@ -15,6 +16,7 @@ pub(crate) struct FullShape {
     pub nrho: usize,
     pub n_eq: usize,
     pub has_rho_max: bool,
+    pub n_ineq: usize,
 }
 
 impl FullShape {
@@ -24,6 +26,7 @@ impl FullShape {
             nrho: qp.nrho(),
             n_eq: qp.n_eq(),
             has_rho_max: qp.has_rho_max(),
+            n_ineq: qp.n_ineq(),
         }
     }
     fn n(&self) -> usize {
@@ -36,8 +39,12 @@ impl FullShape {
             self.nv
         }
     }
-    fn m(&self) -> usize {
+    /// Rows before G ρ ≤ h.
+    fn m_bounds(&self) -> usize {
         self.n_eq + self.n() + self.n_upper()
+    }
+    fn m(&self) -> usize {
+        self.m_bounds() + self.n_ineq
     }
 }
 
@@ -64,13 +71,15 @@ impl FullProblem {
                 true
             } else if r < n_eq + n {
                 r - n_eq == c
-            } else {
+            } else if r < shape.m_bounds() {
                 r - n_eq - n == c && c < n_upper
+            } else {
+                c >= nv
             }
         });
         let cones = vec![
             SupportedConeT::ZeroConeT(n_eq),
-            SupportedConeT::NonnegativeConeT(n + n_upper),
+            SupportedConeT::NonnegativeConeT(n + n_upper + shape.n_ineq),
         ];
         Self {
             shape,
@@ -86,7 +95,8 @@ impl FullProblem {
 
     /// Writes this tick's values; allocation free.
     pub fn fill(&mut self, qp: &WbcQp) {
-        let (n_eq, n) = (self.shape.n_eq, self.shape.n());
+        let (n_eq, n, nv) = (self.shape.n_eq, self.shape.n(), self.shape.nv);
+        let m_bounds = self.shape.m_bounds();
         self.p_pattern
             .fill(&mut self.p_val, |r, c| qp.hessian_entry(r, c));
         self.a_pattern.fill(&mut self.a_val, |r, c| {
@@ -94,8 +104,10 @@ impl FullProblem {
                 qp.eq_entry(r, c)
             } else if r < n_eq + n {
                 -1.0
-            } else {
+            } else if r < m_bounds {
                 1.0
+            } else {
+                qp.ineq_rho[(r - m_bounds, c - nv)]
             }
         });
         for (i, q) in self.q.iter_mut().enumerate() {
@@ -108,5 +120,6 @@ impl FullProblem {
         for i in 0..self.shape.n_upper() {
             self.b[n_eq + n + i] = qp.upper_bound(i);
         }
+        self.b[m_bounds..].copy_from_slice(qp.ineq_rhs.as_slice());
     }
 }

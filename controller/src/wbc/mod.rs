@@ -32,8 +32,9 @@ pub mod vdot_bounds;
 
 pub use error::WbcError;
 pub use formulation::{
-    FootContact, FootWrench, JointLimits, MomentumWeight, MotionTask, TaskKind, WbcInput,
-    WbcSolution, WholeBodyQp, FOOT_COUNT, MAX_POINTS_PER_FOOT, RHO_PER_FOOT, RHO_PER_POINT,
+    AnkleTorqueLimit, FootContact, FootWrench, JointLimits, MomentumWeight, MotionTask, TaskKind,
+    WbcInput, WbcSolution, WholeBodyQp, FOOT_COUNT, MAX_POINTS_PER_FOOT, RHO_PER_FOOT,
+    RHO_PER_POINT,
 };
 pub use inverse_dynamics::inverse_dynamics;
 pub use qp::WbcQp;

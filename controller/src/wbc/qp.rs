@@ -3,6 +3,7 @@
 //! minimise ½ v̇ᵀ H_v v̇ + g_vᵀ v̇ + ½ ρᵀ (D + UᵀU) ρ + g_ρᵀ ρ
 //! subject to  E_v v̇ + E_ρ ρ = e          (centroidal dynamics, paper eq. 1)
 //!             v̇_min ≤ v̇ ≤ v̇_max,  ρ_min ≤ ρ (≤ ρ_max)
+//!             G ρ ≤ h                  (e.g. the ankle torque limits)
 //!
 //! There is no v̇–ρ cross term because the centroidal dynamics is kept as an equality
 //! (see `formulation`). D is diagonal (ρ regularisation) and U has a few rows (the CoP
@@ -33,6 +34,10 @@ pub struct WbcQp {
     pub rho_min: DVector<f64>,
     /// Either all finite (upper bounds are constraints) or all +∞ (no upper bounds).
     pub rho_max: DVector<f64>,
+    /// G, n_ineq×nρ: general inequality rows on ρ alone (none by default).
+    pub ineq_rho: DMatrix<f64>,
+    /// h, n_ineq: G ρ ≤ h.
+    pub ineq_rhs: DVector<f64>,
 }
 
 impl WbcQp {
@@ -50,7 +55,16 @@ impl WbcQp {
             vdot_max: DVector::zeros(nv),
             rho_min: DVector::zeros(nrho),
             rho_max: DVector::from_element(nrho, f64::INFINITY),
+            ineq_rho: DMatrix::zeros(0, nrho),
+            ineq_rhs: DVector::zeros(0),
         }
+    }
+
+    /// The same QP with `n_ineq` rows of G ρ ≤ h, all zero (0 ≤ 1) until written.
+    pub fn with_rho_inequalities(mut self, n_ineq: usize) -> Self {
+        self.ineq_rho = DMatrix::zeros(n_ineq, self.nrho());
+        self.ineq_rhs = DVector::from_element(n_ineq, 1.0);
+        self
     }
 
     pub fn nv(&self) -> usize {
@@ -67,6 +81,9 @@ impl WbcQp {
     }
     pub fn n(&self) -> usize {
         self.nv() + self.nrho()
+    }
+    pub fn n_ineq(&self) -> usize {
+        self.ineq_rhs.len()
     }
     pub fn has_rho_max(&self) -> bool {
         self.rho_max.iter().any(|v| v.is_finite())
@@ -156,7 +173,7 @@ impl WbcQp {
     /// with a named reason before any solver runs.
     pub fn validate(&self) -> Result<(), WbcError> {
         let (nv, nrho, neq) = (self.nv(), self.nrho(), self.n_eq());
-        let dims: [(&'static str, usize, usize); 11] = [
+        let dims: [(&'static str, usize, usize); 13] = [
             ("h_vdot columns", nv, self.h_vdot.ncols()),
             ("g_vdot", nv, self.g_vdot.len()),
             ("h_rho_lowrank columns", nrho, self.h_rho_lowrank.ncols()),
@@ -172,6 +189,8 @@ impl WbcQp {
             ),
             ("rho_min", nrho, self.rho_min.len()),
             ("rho_max", nrho, self.rho_max.len()),
+            ("ineq_rho rows", self.n_ineq(), self.ineq_rho.nrows()),
+            ("ineq_rho columns", nrho, self.ineq_rho.ncols()),
         ];
         for (what, expected, got) in dims {
             if expected != got {
@@ -193,6 +212,8 @@ impl WbcQp {
         check_finite("vdot_min", self.vdot_min.iter())?;
         check_finite("vdot_max", self.vdot_max.iter())?;
         check_finite("rho_min", self.rho_min.iter())?;
+        check_finite("ineq_rho", self.ineq_rho.iter())?;
+        check_finite("ineq_rhs", self.ineq_rhs.iter())?;
         if self.rho_max.iter().any(|v| v.is_nan()) {
             return Err(WbcError::NonFiniteInput("rho_max"));
         }

@@ -17,7 +17,8 @@
 //! bounds are only added, which settles most sets that releasing one at a time would
 //! cycle through; one still unsettled then fails the tick. K carries
 //! over to the next tick as a warm start. An optional ρ ≤ ρ_max is handled the same
-//! lazily: its rows join the problem the first time a solution exceeds it.
+//! lazily: its rows join the problem the first time a solution exceeds it. General rows
+//! G ρ ≤ h (the ankle torque limits) involve ρ alone, so clarabel takes them as they are.
 
 use std::time::Instant;
 
@@ -50,6 +51,8 @@ struct ReducedShape {
     n_lowrank: usize,
     /// ρ ≤ ρ_max rows are in the problem.
     has_rho_max: bool,
+    /// Rows of G ρ ≤ h, after the ρ bounds.
+    n_ineq: usize,
 }
 
 impl ReducedShape {
@@ -60,14 +63,19 @@ impl ReducedShape {
             n_eq: qp.n_eq(),
             n_lowrank: qp.n_lowrank(),
             has_rho_max: qp.has_rho_max() && rho_max_rows,
+            n_ineq: qp.n_ineq(),
         }
     }
     /// Variables [ρ; y; z].
     fn nx(&self) -> usize {
         self.nrho + self.n_eq + self.n_lowrank
     }
-    fn m(&self) -> usize {
+    /// Rows before G ρ ≤ h.
+    fn m_bounds(&self) -> usize {
         self.n_eq + self.n_lowrank + self.nrho * if self.has_rho_max { 2 } else { 1 }
+    }
+    fn m(&self) -> usize {
+        self.m_bounds() + self.n_ineq
     }
 }
 
@@ -120,9 +128,12 @@ impl Workspace {
             } else if r < n_eq + n_lowrank {
                 // U ρ − z = 0.
                 is_rho || c == nrho + n_eq + (r - n_eq)
-            } else {
+            } else if r < shape.m_bounds() {
                 let k = r - n_eq - n_lowrank;
                 c == k % nrho
+            } else {
+                // G ρ ≤ h, dense over ρ.
+                is_rho
             }
         });
         let mut cones = vec![SupportedConeT::ZeroConeT(n_eq + n_lowrank)];
@@ -169,7 +180,9 @@ impl Workspace {
             n_eq,
             n_lowrank,
             has_rho_max,
+            ..
         } = self.shape;
+        let m_bounds = self.shape.m_bounds();
         // Mask the held coordinates: v̇_i = c_i decoupled, E_v column i moved to the rhs.
         self.h_chol.copy_from(&qp.h_vdot);
         self.g.copy_from(&qp.g_vdot);
@@ -260,8 +273,10 @@ impl Workspace {
                 }
             } else if r < n_eq + n_lowrank + nrho {
                 -1.0
-            } else {
+            } else if r < m_bounds {
                 1.0
+            } else {
+                qp.ineq_rho[(r - m_bounds, c)]
             }
         });
         self.q.fill(0.0);
@@ -277,6 +292,7 @@ impl Workspace {
                 self.b[lo + nrho + j] = qp.rho_max[j];
             }
         }
+        self.b[m_bounds..].copy_from_slice(qp.ineq_rhs.as_slice());
         Ok(())
     }
 }
