@@ -245,7 +245,8 @@ fn main() -> Result<()> {
     bar.set_style(ProgressStyle::with_template(
         "{bar:40} {pos}/{len} sessions, {elapsed} ({msg})",
     )?);
-    let results: Mutex<Vec<Vec<Result<Outcome>>>> =
+    // (run, outcome): runs finish out of order, the table lists them by run (seed).
+    let results: Mutex<Vec<Vec<(usize, Result<Outcome>)>>> =
         Mutex::new(rows.iter().map(|_| Vec::new()).collect());
     let next = Mutex::new(0usize);
     std::thread::scope(|scope| {
@@ -263,7 +264,7 @@ fn main() -> Result<()> {
                 bar.set_message(format!("{} #{k}", rows[r].name));
                 let port = 17900 + 10 * worker as u16 + (i % 10) as u16;
                 let o = run_one(rows[r], k, port, opts);
-                results.lock().unwrap()[r].push(o);
+                results.lock().unwrap()[r].push((k, o));
                 bar.inc(1);
             });
         }
@@ -273,7 +274,9 @@ fn main() -> Result<()> {
         "\n{:<24} {:>8} {:>9}  {:>16} {:>15}  steps per run",
         "row", "success", "rate", "exploration s", "line offset mm"
     );
-    for (row, outcomes) in rows.iter().zip(results.into_inner().unwrap()) {
+    for (row, mut outcomes) in rows.iter().zip(results.into_inner().unwrap()) {
+        outcomes.sort_by_key(|(k, _)| *k);
+        let outcomes: Vec<Result<Outcome>> = outcomes.into_iter().map(|(_, o)| o).collect();
         let ok: Vec<Outcome> = outcomes
             .iter()
             .filter_map(|o| o.as_ref().ok().cloned())

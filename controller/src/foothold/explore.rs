@@ -1,7 +1,8 @@
 //! The foothold exploration path (paper §III; DESIGN §4 step 1): after touchdown the
 //! desired CoP visits each corner of the current foothold, moving there over
-//! `move_time` and holding for `hold_time`. Exploration ends once no crop has happened
-//! for `quiet_rounds` full rounds of the corners.
+//! `move_time` and holding for `hold_time`, both shortened alike when a round of the
+//! corners would take longer than `max_round_time`. Exploration ends once no crop has
+//! happened for `quiet_rounds` full rounds of the corners.
 
 use crate::polygon::ConvexPolygon;
 use nalgebra::Vector2;
@@ -16,6 +17,9 @@ pub struct ExplorationSettings {
     /// has 2; one round explores a line in 1 s (the goal is 1.5 s per foothold),
     /// and the walk spends half as long in the explore hold.
     pub quiet_rounds: f64,
+    /// Longest round of the corners [s]: a line's 2 corners take 1 s at the DESIGN
+    /// timing, a full sole's 4 took 2 s against the goal of 1.5 s a foothold.
+    pub max_round_time: f64,
 }
 
 impl Default for ExplorationSettings {
@@ -25,7 +29,22 @@ impl Default for ExplorationSettings {
             hold_time: 0.2,
             start_delay: 0.05,
             quiet_rounds: 1.0,
+            max_round_time: 1.4,
         }
+    }
+}
+
+impl ExplorationSettings {
+    /// (move time, move + hold) per corner of a foothold with `corners` corners.
+    fn corner_timing(&self, corners: usize) -> (f64, f64) {
+        let period = self.move_time + self.hold_time;
+        let round = period * corners as f64;
+        let scale = if round > self.max_round_time {
+            self.max_round_time / round
+        } else {
+            1.0
+        };
+        (self.move_time * scale, period * scale)
     }
 }
 
@@ -83,7 +102,7 @@ impl Exploration {
         if self.finished || corners.is_empty() || time < self.touchdown_time + s.start_delay {
             return None;
         }
-        let period = s.move_time + s.hold_time;
+        let (move_time, period) = s.corner_timing(corners.len());
         if time - self.last_change >= s.quiet_rounds * period * corners.len() as f64 {
             self.finished = true;
             return None;
@@ -94,7 +113,7 @@ impl Exploration {
             self.segment_start += period;
         }
         let target = corners[self.corner % corners.len()];
-        let a = ((time - self.segment_start) / s.move_time).min(1.0);
+        let a = ((time - self.segment_start) / move_time).min(1.0);
         // smooth start and stop of each move
         let a = a * a * (3.0 - 2.0 * a);
         Some(self.from + (target - self.from) * a)
@@ -114,10 +133,53 @@ mod tests {
         ])
     }
 
+    fn line() -> ConvexPolygon {
+        ConvexPolygon::hull(&[Vector2::new(-0.09, 0.0), Vector2::new(0.13, 0.0)])
+    }
+
+    #[test]
+    fn visits_both_ends_of_a_line_with_the_design_timing_then_stops() {
+        let f = line();
+        let mut e = Exploration::new(ExplorationSettings::default(), 0.0, &f);
+        assert!(e.desired_cop(0.01, &f).is_none());
+        // end of the first hold (0.3 s move, 0.2 s hold): at corner 0
+        let c0 = e.desired_cop(0.05 + 0.49, &f).unwrap();
+        assert!((c0 - f.vertices()[0]).norm() < 1e-12);
+        let c1 = e.desired_cop(0.05 + 0.5 + 0.35, &f).unwrap();
+        assert!((c1 - f.vertices()[1]).norm() < 1e-12);
+        // one quiet round of 2 corners x 0.5 s ends it
+        assert!(e.desired_cop(0.05 + 0.99, &f).is_some());
+        assert!(e.desired_cop(0.05 + 1.01, &f).is_none());
+        assert!(e.is_finished());
+    }
+
+    #[test]
+    fn a_round_of_four_corners_is_shortened_to_the_longest_round() {
+        let f = square();
+        let s = ExplorationSettings::default();
+        let mut e = Exploration::new(s, 0.0, &f);
+        // 4 x 0.5 s is over 1.4 s: each corner gets 0.35 s, 0.21 s of it moving
+        let period = s.max_round_time / 4.0;
+        let moved = 0.05 + 0.6 * period + 1e-6;
+        let c0 = e.desired_cop(moved, &f).unwrap();
+        assert!((c0 - f.vertices()[0]).norm() < 1e-9, "{c0:?}");
+        let c1 = e
+            .desired_cop(0.05 + period + 0.6 * period + 1e-6, &f)
+            .unwrap();
+        assert!((c1 - f.vertices()[1]).norm() < 1e-9, "{c1:?}");
+        assert!(e.desired_cop(0.05 + 1.39, &f).is_some());
+        assert!(e.desired_cop(0.05 + 1.41, &f).is_none());
+        assert!(e.is_finished());
+    }
+
     #[test]
     fn visits_every_corner_with_the_design_timing_then_stops() {
         let f = square();
-        let mut e = Exploration::new(ExplorationSettings::default(), 0.0, &f);
+        let s = ExplorationSettings {
+            max_round_time: 2.0,
+            ..ExplorationSettings::default()
+        };
+        let mut e = Exploration::new(s, 0.0, &f);
         assert!(e.desired_cop(0.01, &f).is_none());
         // end of the first hold: at corner 0
         let c0 = e.desired_cop(0.05 + 0.49, &f).unwrap();
