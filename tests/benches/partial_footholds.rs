@@ -9,7 +9,8 @@
 //! `--keep-logs` to keep a failed session's LCM log (its summary and figures stay in
 //! the temporary directory either way), `--first-seed K` for `random-lines` seeds
 //! K..K+N−1, `--controller-config FILE` to add controller settings (TOML) to every row,
-//! for experiments (a table a row sets too is refused by the controller).
+//! for experiments (a table a row sets too is refused by the controller),
+//! `--poor-stance-swing-time T` to set that planner option for every row.
 //! Rows: the scenario families, and ablations on `lines`: `lines-no-lunging`,
 //! `lines-no-exploration`, and `lines-swing-0.4` to `lines-swing-1.0`: the swing time off
 //! a line stance (the planner's `--poor-stance-swing-time`; its default is 0.4 s, and
@@ -82,10 +83,14 @@ struct Outcome {
 /// The session `foothold run` would start, with this row's settings: the sim, estimator
 /// and controller at its lockstep niceness (`LOCKSTEP_NICE`, 10), so the planner is not
 /// starved by two lockstep sessions on two cores.
-fn session_file(dir: &Path, scenario: &str, row: &Row, extra_config: &str) -> Result<PathBuf> {
+fn session_file(dir: &Path, scenario: &str, row: &Row, opts: &Options) -> Result<PathBuf> {
     let bin = |n: &str| -> Result<String> { Ok(bin_path(n)?.display().to_string()) };
     let mut controller_args = String::new();
-    let config = format!("{}\n{extra_config}", row.controller_config.unwrap_or(""));
+    let config = format!(
+        "{}\n{}",
+        row.controller_config.unwrap_or(""),
+        opts.extra_config
+    );
     if !config.trim().is_empty() {
         let p = dir.join("controller.toml");
         std::fs::write(&p, config)?;
@@ -93,6 +98,7 @@ fn session_file(dir: &Path, scenario: &str, row: &Row, extra_config: &str) -> Re
     }
     let planner_args = row
         .swing_time
+        .or(opts.swing_time)
         .map(|t| format!(r#"args = ["--poor-stance-swing-time", "{t}"]"#))
         .unwrap_or_default();
     let text = format!(
@@ -131,6 +137,8 @@ struct Options {
     keep_logs: bool,
     first_seed: u64,
     extra_config: String,
+    /// The planner's `--poor-stance-swing-time` for rows that do not set their own.
+    swing_time: Option<f64>,
 }
 
 fn run_one(row: &Row, run: usize, port: u16, opts: &Options) -> Result<Outcome> {
@@ -149,7 +157,7 @@ fn run_one(row: &Row, run: usize, port: u16, opts: &Options) -> Result<Outcome> 
     } else {
         row.scenario.to_string()
     };
-    let session = session_file(&dir, &scenario, row, &opts.extra_config)?;
+    let session = session_file(&dir, &scenario, row, opts)?;
     let run_dir = dir.join("run");
     let out = Command::new(bin_path("foothold")?)
         .args(["--lcm-url", &format!("udpm://239.255.76.67:{port}?ttl=0")])
@@ -228,6 +236,9 @@ fn main() -> Result<()> {
             Some(f) => std::fs::read_to_string(&f).with_context(|| format!("reading {f}"))?,
             None => String::new(),
         },
+        swing_time: value("--poor-stance-swing-time")
+            .map(|v| v.parse())
+            .transpose()?,
     };
     let only: Option<Vec<String>> =
         value("--rows").map(|v| v.split(',').map(str::to_string).collect());
