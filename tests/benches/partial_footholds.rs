@@ -78,6 +78,8 @@ struct Outcome {
     steps: String,
     exploration_s: Vec<f64>,
     line_offset_m: Vec<f64>,
+    /// |detected − true| foothold area per finished exploration [cm²].
+    area_error_cm2: Vec<f64>,
 }
 
 /// The session `foothold run` would start, with this row's settings: the sim, estimator
@@ -199,6 +201,11 @@ fn run_one(row: &Row, run: usize, port: u16, opts: &Options) -> Result<Outcome> 
             if let Some(off) = e["line_offset_m"].as_f64() {
                 o.line_offset_m.push(off);
             }
+            if let (Some(det), Some(truth)) =
+                (e["detected_area_cm2"].as_f64(), e["true_area_cm2"].as_f64())
+            {
+                o.area_error_cm2.push((det - truth).abs());
+            }
         }
     }
     if o.success {
@@ -282,8 +289,8 @@ fn main() -> Result<()> {
     });
     bar.finish();
     println!(
-        "\n{:<24} {:>8} {:>9}  {:>16} {:>15}  steps per run",
-        "row", "success", "rate", "exploration s", "line offset mm"
+        "\n{:<24} {:>8} {:>9}  {:>16} {:>15} {:>15}  steps per run",
+        "row", "success", "rate", "exploration s", "line offset mm", "area err cm2"
     );
     for (row, mut outcomes) in rows.iter().zip(results.into_inner().unwrap()) {
         outcomes.sort_by_key(|(k, _)| *k);
@@ -297,8 +304,10 @@ fn main() -> Result<()> {
         let mut explore: Vec<f64> = ok.iter().flat_map(|o| o.exploration_s.clone()).collect();
         let mut offsets: Vec<f64> = ok.iter().flat_map(|o| o.line_offset_m.clone()).collect();
         let max_offset = offsets.iter().cloned().fold(f64::NAN, f64::max);
+        let mut areas: Vec<f64> = ok.iter().flat_map(|o| o.area_error_cm2.clone()).collect();
+        let max_area = areas.iter().cloned().fold(f64::NAN, f64::max);
         println!(
-            "{:<24} {:>4}/{:<3} {:>8.0}%  {:>7.2} median {:>6.1} max {:>5.1}  {}{}",
+            "{:<24} {:>4}/{:<3} {:>8.0}%  {:>7.2} median {:>6.1} max {:>5.1} {:>5.1} max {:>5.1}  {}{}",
             row.name,
             wins,
             outcomes.len(),
@@ -306,6 +315,8 @@ fn main() -> Result<()> {
             median(&mut explore),
             median(&mut offsets) * 1e3,
             max_offset * 1e3,
+            median(&mut areas),
+            max_area,
             ok.iter()
                 .map(|o| o.steps.as_str())
                 .collect::<Vec<_>>()
