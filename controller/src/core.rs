@@ -35,10 +35,15 @@ pub struct SafetySettings {
     pub fall_height_drop: f64,
     /// Fraction of the ankle effort limits the contact forces may ask for.
     pub ankle_torque_margin: f64,
-    /// The QP keeps each support foot's contact moments about its ankle within those
-    /// limits (rows on ρ); off, only the contact points and the CMP's support are
-    /// clipped to what the measured F_z allows, which a sideways force misses.
+    /// The QP keeps each support foot's contact moments about its ankle within the
+    /// effort limits (rows on ρ); off, only the contact points and the CMP's support are
+    /// clipped to what the measured F_z allows, which a sideways force misses. Off by
+    /// default: with it the flat main walk fell in 3 of 5 runs at a fraction of 0.85 and
+    /// 1 of 6 at 1.0 (the stance ankle roll held at its bound through a swing while the
+    /// ICP ran off sideways), against none of 30 without.
     pub ankle_torque_in_qp: bool,
+    /// Fraction of the ankle effort limits those rows allow.
+    pub ankle_torque_qp_fraction: f64,
 }
 
 impl Default for SafetySettings {
@@ -48,7 +53,8 @@ impl Default for SafetySettings {
             damping_per_effort: 0.1,
             fall_height_drop: 0.35,
             ankle_torque_margin: 0.85,
-            ankle_torque_in_qp: true,
+            ankle_torque_in_qp: false,
+            ankle_torque_qp_fraction: 1.0,
         }
     }
 }
@@ -218,6 +224,8 @@ pub struct ControllerCore {
     last_time: f64,
     /// Usable ankle torques [pitch (aky), roll (akx)] after the safety margin [N m].
     ankle_limits: [f64; 2],
+    /// The ankles' effort limits [pitch (aky), roll (akx)] [N m].
+    ankle_effort: [f64; 2],
     /// FOOTHOLD_DEBUG set: print the joints whose torques saturate.
     debug_saturation: bool,
 }
@@ -280,14 +288,15 @@ impl ControllerCore {
             *d = settings.safety.damping_per_effort * e;
         }
         let sole = full_sole();
-        let limit_of = |name: &str| {
+        let effort_of = |name: &str| {
             let j = model::atlas::JOINT_NAMES
                 .iter()
                 .position(|n| *n == name)
                 .unwrap_or(0);
-            whole_body.effort_limits()[j] * settings.safety.ankle_torque_margin
+            whole_body.effort_limits()[j]
         };
-        let ankle_limits = [limit_of("l_leg_aky"), limit_of("l_leg_akx")];
+        let ankle_effort = [effort_of("l_leg_aky"), effort_of("l_leg_akx")];
+        let ankle_limits = ankle_effort.map(|e| e * settings.safety.ankle_torque_margin);
         Ok(Self {
             cmp_law: CmpLaw::new(settings.cmp),
             lunging: Lunging::new(settings.lunging),
@@ -315,6 +324,7 @@ impl ControllerCore {
             plan_id: 0,
             last_time: f64::NAN,
             ankle_limits,
+            ankle_effort,
             debug_saturation: std::env::var_os("FOOTHOLD_DEBUG").is_some(),
             settings,
         })
@@ -653,11 +663,11 @@ impl ControllerCore {
             },
             com_height,
             yaw: self.yaw,
-            ankle_torque_limits: self
-                .settings
-                .safety
-                .ankle_torque_in_qp
-                .then_some(self.ankle_limits),
+            ankle_torque_limits: {
+                let s = &self.settings.safety;
+                s.ankle_torque_in_qp
+                    .then_some(self.ankle_effort.map(|l| l * s.ankle_torque_qp_fraction))
+            },
         };
         let wb = self.whole_body.solve(state, &desired)?;
         if wb.saturated != 0 && self.debug_saturation {

@@ -705,6 +705,14 @@ mod tests {
         state
     }
 
+    /// The 4 contact points of a line along the sole's x axis, `y` to its left.
+    fn line_along_the_sole(y: f64) -> [Vector2<f64>; 4] {
+        crate::foothold::contact_points::contact_points(&ConvexPolygon::hull(&[
+            Vector2::new(-0.09, y),
+            Vector2::new(0.13, y),
+        ]))
+    }
+
     /// Atlas standing level with its left sole rolled `roll` rad at the ankle, on a line
     /// along the sole's x axis; the QP's roll acceleration of that ankle, with the foot
     /// flat objective on or off.
@@ -718,10 +726,7 @@ mod tests {
         let mut wb =
             WholeBodyController::new(WholeBodyGains::default(), WbcSettings::default()).unwrap();
         let kin = wb.update_kinematics(&state).unwrap();
-        let line = crate::foothold::contact_points::contact_points(&ConvexPolygon::hull(&[
-            Vector2::new(-0.09, 0.0),
-            Vector2::new(0.13, 0.0),
-        ]));
+        let line = line_along_the_sole(0.0);
         let sole = [[0.13, 0.06], [-0.09, 0.06], [-0.09, -0.06], [0.13, -0.06]]
             .map(|[x, y]| Vector2::new(x, y));
         let level =
@@ -781,10 +786,7 @@ mod tests {
         let mut wb =
             WholeBodyController::new(WholeBodyGains::default(), WbcSettings::default()).unwrap();
         let kin = wb.update_kinematics(&state).unwrap();
-        let line = crate::foothold::contact_points::contact_points(&ConvexPolygon::hull(&[
-            Vector2::new(-0.09, 0.05),
-            Vector2::new(0.13, 0.05),
-        ]));
+        let line = line_along_the_sole(0.05);
         let desired = WholeBodyDesired {
             in_contact: [false, true],
             contact_points_sole: [line, line],

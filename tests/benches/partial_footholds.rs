@@ -218,6 +218,9 @@ fn run_one(row: &Row, run: usize, port: u16, opts: &Options) -> Result<Outcome> 
     Ok(o)
 }
 
+/// A row's (run, outcome) pairs.
+type RowResults = Vec<(usize, Result<Outcome>)>;
+
 fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
         return f64::NAN;
@@ -264,8 +267,7 @@ fn main() -> Result<()> {
         "{bar:40} {pos}/{len} sessions, {elapsed} ({msg})",
     )?);
     // (run, outcome): runs finish out of order, the table lists them by run (seed).
-    let results: Mutex<Vec<Vec<(usize, Result<Outcome>)>>> =
-        Mutex::new(rows.iter().map(|_| Vec::new()).collect());
+    let results: Mutex<Vec<RowResults>> = Mutex::new(rows.iter().map(|_| Vec::new()).collect());
     let next = Mutex::new(0usize);
     std::thread::scope(|scope| {
         for worker in 0..parallel {
