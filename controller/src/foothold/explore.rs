@@ -137,58 +137,53 @@ mod tests {
         ConvexPolygon::hull(&[Vector2::new(-0.09, 0.0), Vector2::new(0.13, 0.0)])
     }
 
+    /// One round of `f`'s corners with `settings`: nothing before the start delay, each
+    /// corner reached at the end of its `move_time` and held until the next `period`,
+    /// and the end after one quiet round.
+    fn assert_one_round(
+        settings: ExplorationSettings,
+        f: &ConvexPolygon,
+        move_time: f64,
+        period: f64,
+    ) {
+        let mut e = Exploration::new(settings, 0.0, f);
+        let start = settings.start_delay;
+        assert!(e.desired_cop(0.01, f).is_none());
+        for k in 0..2 {
+            let t = start + k as f64 * period + move_time + 1e-6;
+            let c = e.desired_cop(t, f).unwrap();
+            assert!(
+                (c - f.vertices()[k]).norm() < 1e-9,
+                "corner {k} at {t}: {c:?}"
+            );
+            let held = e
+                .desired_cop(start + (k + 1) as f64 * period - 1e-6, f)
+                .unwrap();
+            assert!((held - f.vertices()[k]).norm() < 1e-9, "corner {k} held");
+        }
+        let round = period * f.vertices().len() as f64;
+        assert!(e.desired_cop(start + round - 0.01, f).is_some());
+        assert!(e.desired_cop(start + round + 0.01, f).is_none());
+        assert!(e.is_finished());
+    }
+
     #[test]
     fn visits_both_ends_of_a_line_with_the_design_timing_then_stops() {
-        let f = line();
-        let mut e = Exploration::new(ExplorationSettings::default(), 0.0, &f);
-        assert!(e.desired_cop(0.01, &f).is_none());
-        // end of the first hold (0.3 s move, 0.2 s hold): at corner 0
-        let c0 = e.desired_cop(0.05 + 0.49, &f).unwrap();
-        assert!((c0 - f.vertices()[0]).norm() < 1e-12);
-        let c1 = e.desired_cop(0.05 + 0.5 + 0.35, &f).unwrap();
-        assert!((c1 - f.vertices()[1]).norm() < 1e-12);
-        // one quiet round of 2 corners x 0.5 s ends it
-        assert!(e.desired_cop(0.05 + 0.99, &f).is_some());
-        assert!(e.desired_cop(0.05 + 1.01, &f).is_none());
-        assert!(e.is_finished());
+        assert_one_round(ExplorationSettings::default(), &line(), 0.3, 0.5);
     }
 
     #[test]
     fn a_round_of_four_corners_is_shortened_to_the_longest_round() {
-        let f = square();
-        let s = ExplorationSettings::default();
-        let mut e = Exploration::new(s, 0.0, &f);
         // 4 x 0.5 s is over 1.4 s: each corner gets 0.35 s, 0.21 s of it moving
-        let period = s.max_round_time / 4.0;
-        let moved = 0.05 + 0.6 * period + 1e-6;
-        let c0 = e.desired_cop(moved, &f).unwrap();
-        assert!((c0 - f.vertices()[0]).norm() < 1e-9, "{c0:?}");
-        let c1 = e
-            .desired_cop(0.05 + period + 0.6 * period + 1e-6, &f)
-            .unwrap();
-        assert!((c1 - f.vertices()[1]).norm() < 1e-9, "{c1:?}");
-        assert!(e.desired_cop(0.05 + 1.39, &f).is_some());
-        assert!(e.desired_cop(0.05 + 1.41, &f).is_none());
-        assert!(e.is_finished());
+        assert_one_round(ExplorationSettings::default(), &square(), 0.21, 0.35);
     }
 
     #[test]
     fn visits_every_corner_with_the_design_timing_then_stops() {
-        let f = square();
         let s = ExplorationSettings {
             max_round_time: 2.0,
             ..ExplorationSettings::default()
         };
-        let mut e = Exploration::new(s, 0.0, &f);
-        assert!(e.desired_cop(0.01, &f).is_none());
-        // end of the first hold: at corner 0
-        let c0 = e.desired_cop(0.05 + 0.49, &f).unwrap();
-        assert!((c0 - f.vertices()[0]).norm() < 1e-12);
-        let c1 = e.desired_cop(0.05 + 0.5 + 0.35, &f).unwrap();
-        assert!((c1 - f.vertices()[1]).norm() < 1e-12);
-        // one quiet round of 4 corners x 0.5 s ends it
-        assert!(e.desired_cop(0.05 + 1.99, &f).is_some());
-        assert!(e.desired_cop(0.05 + 2.01, &f).is_none());
-        assert!(e.is_finished());
+        assert_one_round(s, &square(), 0.3, 0.5);
     }
 }
