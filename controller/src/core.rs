@@ -35,13 +35,13 @@ pub struct SafetySettings {
     pub fall_height_drop: f64,
     /// Fraction of the ankle effort limits the contact forces may ask for.
     pub ankle_torque_margin: f64,
-    /// The QP keeps each support foot's contact moments about its ankle within the
-    /// effort limits (rows on ρ); off, only the contact points and the CMP's support are
-    /// clipped to what the measured F_z allows, which a sideways force misses. Off by
-    /// default: with it the flat main walk fell in 3 of 5 runs at a fraction of 0.85 and
-    /// 1 of 6 at 1.0 (the stance ankle roll held at its bound through a swing while the
-    /// ICP ran off sideways), against none of 30 without.
-    pub ankle_torque_in_qp: bool,
+    /// Which support feet the QP keeps within their ankles' effort limits (rows on ρ
+    /// bounding the contact moments about the ankle); without, only the contact points
+    /// and the CMP's support are clipped to what the measured F_z allows, which a
+    /// sideways force misses. On every foot the flat main walk fell in 3 of 5 runs at a
+    /// fraction of 0.85 and 1 of 6 at 1.0 (the stance ankle roll held at its bound
+    /// through a swing while the ICP ran off sideways), against none of 30 without.
+    pub ankle_torque_in_qp: AnkleTorqueRows,
     /// Fraction of the ankle effort limits those rows allow.
     pub ankle_torque_qp_fraction: f64,
 }
@@ -53,10 +53,20 @@ impl Default for SafetySettings {
             damping_per_effort: 0.1,
             fall_height_drop: 0.35,
             ankle_torque_margin: 0.85,
-            ankle_torque_in_qp: false,
+            ankle_torque_in_qp: AnkleTorqueRows::Off,
             ankle_torque_qp_fraction: 1.0,
         }
     }
+}
+
+/// Where the QP bounds a foot's contact moments about its ankle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AnkleTorqueRows {
+    Off,
+    /// A foot on a line or a point, where a sideways force loads the ankle roll most.
+    OnHinges,
+    Always,
 }
 
 /// Everything tunable, from defaults with named overrides (TOML through serde).
@@ -665,8 +675,15 @@ impl ControllerCore {
             yaw: self.yaw,
             ankle_torque_limits: {
                 let s = &self.settings.safety;
-                s.ankle_torque_in_qp
-                    .then_some(self.ankle_effort.map(|l| l * s.ankle_torque_qp_fraction))
+                let limits = self.ankle_effort.map(|l| l * s.ankle_torque_qp_fraction);
+                [0, 1].map(|side| {
+                    let on = match s.ankle_torque_in_qp {
+                        AnkleTorqueRows::Off => false,
+                        AnkleTorqueRows::OnHinges => on_hinge[side],
+                        AnkleTorqueRows::Always => true,
+                    };
+                    on.then_some(limits)
+                })
             },
         };
         let wb = self.whole_body.solve(state, &desired)?;

@@ -157,9 +157,9 @@ pub struct WholeBodyDesired {
     pub com_height: f64,
     /// Heading of the pelvis and chest [rad].
     pub yaw: f64,
-    /// What a support foot's contact moments about its ankle may reach, [pitch (aky),
+    /// What each support foot's contact moments about its ankle may reach, [pitch (aky),
     /// roll (akx)] [N m]; `None` leaves them to the effort clamp.
-    pub ankle_torque_limits: Option<[f64; 2]>,
+    pub ankle_torque_limits: [Option<[f64; 2]>; 2],
 }
 
 #[derive(Clone, Debug)]
@@ -560,7 +560,7 @@ impl WholeBodyController {
                 num_points: 4,
                 cop_desired_sole: desired.cop_desired_sole[side]
                     .filter(|_| desired.in_contact[side]),
-                ankle_torque_limit: desired.ankle_torque_limits.map(|[pitch, roll]| {
+                ankle_torque_limit: desired.ankle_torque_limits[side].map(|[pitch, roll]| {
                     AnkleTorqueLimit {
                         ankle_world: (pose * Point3::from(self.ankle_in_sole[side])).coords,
                         roll,
@@ -742,7 +742,7 @@ mod tests {
             momentum_weight: MomentumWeight::Normal,
             com_height: kin.com.z,
             yaw: 0.0,
-            ankle_torque_limits: None,
+            ankle_torque_limits: [None; 2],
         };
         wb.solve(&state, &desired).unwrap().vdot_joints[joint("l_leg_akx")]
     }
@@ -798,7 +798,7 @@ mod tests {
             momentum_weight: MomentumWeight::High,
             com_height: kin.com.z,
             yaw: 0.0,
-            ankle_torque_limits: limits,
+            ankle_torque_limits: [None, limits],
         };
         let out = wb.solve(&state, &desired).unwrap();
         [
@@ -861,7 +861,7 @@ mod tests {
             momentum_weight: MomentumWeight::High,
             com_height: kin.com.z,
             yaw: 0.0,
-            ankle_torque_limits: None,
+            ankle_torque_limits: [None; 2],
         };
         let out = wb.solve(&state, &desired).unwrap();
         let (chosen, asked) = out.swing_acceleration.expect("a swing foot");

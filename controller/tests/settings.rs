@@ -32,6 +32,30 @@ fn the_defaults_pass_and_bad_numbers_are_named() {
 }
 
 #[test]
+fn the_ankle_rows_setting_takes_its_three_values_and_refuses_others() {
+    use controller::core::AnkleTorqueRows;
+    assert_eq!(
+        ControllerSettings::default().safety.ankle_torque_in_qp,
+        AnkleTorqueRows::Off
+    );
+    for (name, value) in [
+        ("off", AnkleTorqueRows::Off),
+        ("on_hinges", AnkleTorqueRows::OnHinges),
+        ("always", AnkleTorqueRows::Always),
+    ] {
+        let s: ControllerSettings =
+            toml::from_str(&format!("[safety]\nankle_torque_in_qp = \"{name}\"\n")).unwrap();
+        assert_eq!(s.safety.ankle_torque_in_qp, value);
+    }
+    let bad = toml::from_str::<ControllerSettings>("[safety]\nankle_torque_in_qp = true\n");
+    assert!(bad.is_err(), "a bool is no longer a value");
+    let negative: ControllerSettings =
+        toml::from_str("[safety]\nankle_torque_qp_fraction = -1.0\n").unwrap();
+    let why = negative.check().expect_err("a negative fraction");
+    assert!(why.contains("safety.ankle_torque_qp_fraction"), "{why}");
+}
+
+#[test]
 fn the_controller_refuses_a_config_with_a_nan() {
     let dir = std::env::temp_dir().join(format!("controller-settings-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
