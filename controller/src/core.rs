@@ -232,8 +232,6 @@ pub struct ControllerCore {
     pub report: TickReport,
     plan_id: i64,
     last_time: f64,
-    /// Usable ankle torques [pitch (aky), roll (akx)] after the safety margin [N m].
-    ankle_limits: [f64; 2],
     /// The ankles' effort limits [pitch (aky), roll (akx)] [N m].
     ankle_effort: [f64; 2],
     /// FOOTHOLD_DEBUG set: print the joints whose torques saturate.
@@ -306,7 +304,6 @@ impl ControllerCore {
             whole_body.effort_limits()[j]
         };
         let ankle_effort = [effort_of("l_leg_aky"), effort_of("l_leg_akx")];
-        let ankle_limits = ankle_effort.map(|e| e * settings.safety.ankle_torque_margin);
         Ok(Self {
             cmp_law: CmpLaw::new(settings.cmp),
             lunging: Lunging::new(settings.lunging),
@@ -333,7 +330,6 @@ impl ControllerCore {
             report: TickReport::default(),
             plan_id: 0,
             last_time: f64::NAN,
-            ankle_limits,
             ankle_effort,
             debug_saturation: std::env::var_os("FOOTHOLD_DEBUG").is_some(),
             settings,
@@ -513,8 +509,10 @@ impl ControllerCore {
             let mut walking_settings = self.settings.walking;
             if walking_settings.cmp_ankle_box.is_none() {
                 let weight = kin.mass * 9.81;
-                walking_settings.cmp_ankle_box =
-                    Some([self.ankle_limits[0] / weight, self.ankle_limits[1] / weight]);
+                let [pitch, roll] = self
+                    .ankle_effort
+                    .map(|e| e * self.settings.safety.ankle_torque_margin);
+                walking_settings.cmp_ankle_box = Some([pitch / weight, roll / weight]);
             }
             self.walking = Some(Walking::new(
                 walking_settings,
@@ -562,11 +560,14 @@ impl ControllerCore {
         }
         // What the feet can carry within the ankle torque limits: the QP's contact
         // points, and the support the CMP is kept in.
+        let ankle_limits = self
+            .ankle_effort
+            .map(|e| e * self.settings.safety.ankle_torque_margin);
         let usable = [0, 1].map(|side| {
             ankle_feasible(
                 self.footholds[side].foothold(),
                 state.feet[side].fz,
-                &self.ankle_limits,
+                &ankle_limits,
             )
         });
         let contact_points = usable.map(|u| crate::foothold::contact_points::contact_points(&u));
@@ -675,7 +676,7 @@ impl ControllerCore {
             yaw: self.yaw,
             ankle_torque_limits: {
                 let s = &self.settings.safety;
-                let limits = self.ankle_effort.map(|l| l * s.ankle_torque_qp_fraction);
+                let limits = self.ankle_effort.map(|e| e * s.ankle_torque_qp_fraction);
                 [0, 1].map(|side| {
                     let on = match s.ankle_torque_in_qp {
                         AnkleTorqueRows::Off => false,

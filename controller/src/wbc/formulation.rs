@@ -12,7 +12,7 @@
 //! - ρ ≥ ρ_min for points in contact (optionally ρ ≤ ρ_max);
 //! - the ankle torque limits of a foot that has them: the moment of its contact forces
 //!   about its ankle, about the sole's x (roll) and y (pitch) axes, within ± the limit.
-//!   The foot's own inertia is neglected, so the caller leaves a margin. Without these
+//!   The foot's own inertia is neglected (the caller may leave a margin). Without these
 //!   rows a line contact beside the ankle, or a sideways force through the ankle's
 //!   height above the sole, asked the ankle roll for more than it has;
 //! - v̇ bounds from the joint limits (`vdot_bounds`), ±vdot_max on the floating base.
