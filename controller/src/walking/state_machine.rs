@@ -51,8 +51,8 @@ pub struct WalkingSettings {
     /// planned CMP is the centroid of its foothold within this box. `None`: the
     /// controller derives it from the model's limits and mass.
     pub cmp_ankle_box: Option<[f64; 2]>,
-    /// After a stop, how far beyond the ICP (away from the stance midpoint) the CMP
-    /// starts on the way back [m].
+    /// After a stop, and into the hold of an exploring touchdown, how far beyond the ICP
+    /// (away from where it comes to rest) the CMP starts on the way back [m].
     pub stop_cmp_lead: f64,
     /// Upper bound of that way back [s].
     pub max_stop_transfer_time: f64,
@@ -573,13 +573,12 @@ impl Walking {
         );
         let c_new = cmp_point(&self.planted[new], &self.footholds[new], ankle_box);
         let hold = c_trailing + (c_new - c_trailing) * self.settings.explore_load_fraction;
-        let start = self.cmp_now(time);
+        // From the swing's ICP reference, without a jump: a plan from the stance foot's
+        // CMP restarted the reference 5 to 11 cm back at every such touchdown on
+        // `random-lines`, and the ICP law threw the weight onto the new line at once.
+        let icp_now = self.icp_plan.evaluate(self.plan_time(time)).icp;
         let segments = [
-            CmpSegment {
-                start,
-                end: hold,
-                duration: landed.transfer_time.max(0.1),
-            },
+            self.segment_to_rest(icp_now, hold, landed.transfer_time.max(0.1)),
             CmpSegment {
                 start: hold,
                 end: hold,
@@ -599,7 +598,7 @@ impl Walking {
             // A stop cuts the plan short where its ICP was heading on to the next step:
             // start the way back from where the reference is now, without a jump.
             let icp_now = self.icp_plan.evaluate(self.plan_time(time)).icp;
-            self.stop_segment(icp_now, mid)
+            self.segment_to_rest(icp_now, mid, self.settings.final_transfer_time)
         } else {
             CmpSegment {
                 start: self.cmp_now(time),
@@ -617,14 +616,12 @@ impl Walking {
 
     /// The CMP segment that brings an ICP at `icp_now` to rest at `mid`, its ICP reference
     /// starting at `icp_now`: the CMP starts `stop_cmp_lead` beyond the ICP (away from
-    /// `mid`) and the duration is what makes the reference continuous, at least
-    /// `final_transfer_time`.
-    fn stop_segment(&self, icp_now: Vector2<f64>, mid: Vector2<f64>) -> CmpSegment {
+    /// `mid`) and the duration is what makes the reference continuous, at least `t_min`.
+    fn segment_to_rest(&self, icp_now: Vector2<f64>, mid: Vector2<f64>, t_min: f64) -> CmpSegment {
         let omega0 = self.settings.omega0;
         let lead = self.settings.stop_cmp_lead;
         let away = icp_now - mid;
         let d = away.norm();
-        let t_min = self.settings.final_transfer_time;
         if d < 1e-3 || lead <= 0.0 {
             return CmpSegment {
                 start: icp_now,
@@ -1389,7 +1386,8 @@ mod tests {
             match out.phase {
                 Phase::Explore { step } => {
                     assert_eq!(step, 1);
-                    if t > explore_end - 0.5 {
+                    // the reference comes to rest within 1.2 s of the touchdown
+                    if t > explore_end - 0.3 {
                         held_icp.push(out.icp.icp);
                     }
                 }
@@ -1413,6 +1411,40 @@ mod tests {
         );
         let rest = midpoint(w.planted(), w.footholds(), None);
         assert!((b - rest).norm() < 0.01, "held at {b:?}, not near {rest:?}");
+    }
+
+    /// The hold of an exploring touchdown starts where the swing's ICP reference was: at
+    /// the touchdown the reference moves well under a millimetre, as in any other tick.
+    #[test]
+    fn an_exploring_touchdown_keeps_the_icp_reference_continuous() {
+        let (mut w, mut feet) = walking_onto_an_explored_step();
+        let (dt, mut t) = (1e-3, 0.0);
+        let mut swing_start = None;
+        let mut landed = None;
+        let mut last_icp = Vector2::zeros();
+        let mut jump = None;
+        while jump.is_none() && t < 4.0 {
+            t += dt;
+            feet[0].exploring = landed.is_some_and(|t0| t < t0 + 1.0);
+            let out = w.step(t, &feet, None);
+            follow_swing(&mut feet, &out, &mut swing_start, t);
+            if out.touchdown.is_some() {
+                landed = Some(t);
+                swing_start = None;
+                assert!(
+                    matches!(out.phase, Phase::Explore { step: 1 }),
+                    "{:?}",
+                    out.phase
+                );
+                jump = Some((out.icp.icp - last_icp).norm());
+            }
+            last_icp = out.icp.icp;
+        }
+        let jump = jump.expect("the first step landed");
+        assert!(
+            jump < 1e-3,
+            "ICP reference jumped {jump} m at the touchdown"
+        );
     }
 
     /// A landing with the ICP outside both feet (pushed) walks on without exploring;
