@@ -87,6 +87,9 @@ impl CmpLaw {
                 0.0
             },
         );
+        // The CoM's world height, not its height above the support (6 cm less on the
+        // stones): the latter, which the LIP asks for, walked `lines` 5 of 8, `point` 4
+        // of 8 and `random-lines` seeds 1 to 8 83 steps, against 7 to 8, 8 and 100.
         let z = input.com.z.max(0.1);
         let k = input.mass * input.gravity / z;
         let xy = (input.com.xy() - cmp_desired) * k;
