@@ -1420,17 +1420,13 @@ mod tests {
         let (mut w, mut feet) = walking_onto_an_explored_step();
         let (dt, mut t) = (1e-3, 0.0);
         let mut swing_start = None;
-        let mut landed = None;
         let mut last_icp = Vector2::zeros();
         let mut jump = None;
         while jump.is_none() && t < 4.0 {
             t += dt;
-            feet[0].exploring = landed.is_some_and(|t0| t < t0 + 1.0);
             let out = w.step(t, &feet, None);
             follow_swing(&mut feet, &out, &mut swing_start, t);
             if out.touchdown.is_some() {
-                landed = Some(t);
-                swing_start = None;
                 assert!(
                     matches!(out.phase, Phase::Explore { step: 1 }),
                     "{:?}",
