@@ -494,7 +494,7 @@ impl Walking {
     /// its first CMP point, which is moved (by at most `MAX_CONTINUITY_SHIFT`) to make it
     /// so.
     fn begin_square_up(&mut self, step: Footstep, time: f64) {
-        let icp_now = self.icp_plan.evaluate(self.plan_time(time)).icp;
+        let icp_now = self.icp_reference(time);
         let start_cmp = self.cmp_now(time);
         self.steps.clear();
         self.steps.push(step);
@@ -531,10 +531,15 @@ impl Walking {
     /// Whether the robot can come to rest on the feet it has: the ICP (measured, else the
     /// reference) is `stop_capture_margin` inside their ankle-feasible support.
     fn can_stop(&self, time: f64, icp: Option<Vector2<f64>>) -> bool {
-        let icp = icp.unwrap_or_else(|| self.icp_plan.evaluate(self.plan_time(time)).icp);
+        let icp = icp.unwrap_or_else(|| self.icp_reference(time));
         let support = self.support_polygon([true, true], self.settings.cmp_ankle_box);
         support.contains(&icp)
             && support.signed_distance(&icp) <= -self.settings.stop_capture_margin
+    }
+
+    /// Where the ICP reference is at `time`.
+    fn icp_reference(&self, time: f64) -> Vector2<f64> {
+        self.icp_plan.evaluate(self.plan_time(time)).icp
     }
 
     fn cmp_now(&self, time: f64) -> Vector2<f64> {
@@ -576,7 +581,7 @@ impl Walking {
         // From the swing's ICP reference, without a jump: a plan from the stance foot's
         // CMP restarted the reference 5 to 11 cm back at every such touchdown on
         // `random-lines`, and the ICP law threw the weight onto the new line at once.
-        let icp_now = self.icp_plan.evaluate(self.plan_time(time)).icp;
+        let icp_now = self.icp_reference(time);
         let segments = [
             self.segment_to_rest(icp_now, hold, landed.transfer_time.max(0.1)),
             CmpSegment {
@@ -597,7 +602,7 @@ impl Walking {
         let segment = if self.stop_requested {
             // A stop cuts the plan short where its ICP was heading on to the next step:
             // start the way back from where the reference is now, without a jump.
-            let icp_now = self.icp_plan.evaluate(self.plan_time(time)).icp;
+            let icp_now = self.icp_reference(time);
             self.segment_to_rest(icp_now, mid, self.settings.final_transfer_time)
         } else {
             CmpSegment {
@@ -819,8 +824,7 @@ impl Walking {
                 } else {
                     self.settings.lift_off_icp_tolerance
                 };
-                let error =
-                    icp.map(|icp| (icp - self.icp_plan.evaluate(self.plan_time(time)).icp).norm());
+                let error = icp.map(|icp| (icp - self.icp_reference(time)).norm());
                 if let (Some(e), true) = (error, t_phase >= s.transfer_time) {
                     self.settle_best_error = self.settle_best_error.min(e);
                 }
