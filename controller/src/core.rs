@@ -177,6 +177,8 @@ impl JointCommand {
 pub struct Counters {
     pub ticks: i64,
     pub qp_failures: i64,
+    /// Ticks the reduced QP path could not solve and the full problem did.
+    pub qp_full_problem_ticks: i64,
     pub nonfinite_rejected: i64,
     pub stale_state_events: i64,
     pub safe_mode_entries: i64,
@@ -199,6 +201,7 @@ pub struct TickReport {
     pub qp_ok: bool,
     pub qp_iterations: u32,
     pub qp_solve_us: f64,
+    pub qp_full_problem: bool,
     pub lunging: bool,
     pub momentum_weight: [f64; 3],
     pub cop_desired_sole: [Option<Vector2<f64>>; 2],
@@ -447,6 +450,9 @@ impl ControllerCore {
         match self.active_tick(state) {
             Ok(cmd) if cmd.is_finite() => {
                 self.failed_ticks = 0;
+                if self.report.qp_full_problem {
+                    self.counters.qp_full_problem_ticks += 1;
+                }
                 self.mode = Mode::Active;
                 self.last_good = Some(cmd);
                 self.report.qp_ok = true;
@@ -747,6 +753,7 @@ impl ControllerCore {
             qp_ok: true,
             qp_iterations: wb.qp_iterations,
             qp_solve_us: wb.qp_solve_us,
+            qp_full_problem: wb.qp_full_problem,
             lunging,
             momentum_weight: if lunging {
                 self.settings.wbc.momentum_weight_high

@@ -132,6 +132,16 @@ pub fn run(core: &mut ControllerCore, settings: IoSettings, stop: &AtomicBool) -
                     }
                     if core.report.qp_ok {
                         qp_stats.record(core.report.qp_solve_us);
+                        if core.report.qp_full_problem && core.counters.qp_full_problem_ticks <= 10
+                        {
+                            eprintln!(
+                                "controller: the reduced QP path failed at t={:.3} s ({} so \
+                                 far); solved as the full problem in {:.0} us",
+                                state.time,
+                                core.counters.qp_full_problem_ticks,
+                                core.report.qp_solve_us
+                            );
+                        }
                     }
                     if core.counters.ticks % settings.status_every.max(1) as i64 == 0 {
                         let errors: u64 = subs.iter().map(|s| s.stats().decode_errors()).sum();
@@ -195,9 +205,10 @@ pub fn run(core: &mut ControllerCore, settings: IoSettings, stop: &AtomicBool) -
                 Mode::SafeDamping => process_status_t::HEALTH_ERROR,
             };
             heartbeat.message = format!(
-                "{} qp_failures={} stale={} rejected_plans={} {}",
+                "{} qp_failures={} qp_full_problem={} stale={} rejected_plans={} {}",
                 status.state_name,
                 core.counters.qp_failures,
+                core.counters.qp_full_problem_ticks,
                 core.counters.stale_state_events,
                 core.counters.plans_rejected,
                 core.last_error
@@ -208,9 +219,12 @@ pub fn run(core: &mut ControllerCore, settings: IoSettings, stop: &AtomicBool) -
         }
     }
     eprintln!(
-        "controller: tick (state in to command out): {}; QP solve: {}",
+        "controller: tick (state in to command out): {}; QP solve: {}; {} ticks solved \
+         as the full problem, {} failed",
         tick_stats.summary(),
-        qp_stats.summary()
+        qp_stats.summary(),
+        core.counters.qp_full_problem_ticks,
+        core.counters.qp_failures
     );
     Ok(())
 }

@@ -183,6 +183,8 @@ pub struct WholeBodyOutput {
     pub swing_acceleration: Option<(Vector3<f64>, Vector3<f64>)>,
     pub qp_iterations: u32,
     pub qp_solve_us: f64,
+    /// The reduced solve path failed and the full problem solved this tick.
+    pub qp_full_problem: bool,
     /// |floating-base rows of τ|: ≈ 0 when forces and v̇ are consistent.
     pub base_residual: f64,
     /// Joints whose inverse-dynamics torque exceeded the effort limit this tick (bit j).
@@ -301,6 +303,7 @@ impl WholeBodyController {
                 swing_acceleration: None,
                 qp_iterations: 0,
                 qp_solve_us: 0.0,
+                qp_full_problem: false,
                 base_residual: 0.0,
                 saturated: 0,
             },
@@ -671,6 +674,7 @@ impl WholeBodyController {
         });
         out.qp_iterations = sol.qp.iterations;
         out.qp_solve_us = sol.qp.total_time_s * 1e6;
+        out.qp_full_problem = sol.qp.full_problem_fallback;
         Ok(&self.output)
     }
 }

@@ -281,6 +281,52 @@ fn after_its_release_rounds_the_active_set_lets_go_at_once_and_then_only_grows()
     assert!(at_once < one_by_one, "{at_once} re-solves at once");
 }
 
+/// A tick whose active set does not settle within its cap is solved as the full
+/// problem, with every bound given to clarabel: the same optimum as the dense path, not
+/// a failure (ten failed ticks in a row had meant safe damping in the middle of a swing).
+#[test]
+fn an_unsettled_active_set_is_solved_as_the_full_problem() {
+    let r = ReferenceQp::load();
+    let qp = with_largest_vdot_halved(&r, 3);
+    let dense = DenseSolve::new(QpSolverSettings::default())
+        .solve(&qp)
+        .expect("dense")
+        .clone();
+    // One re-solve allowed: the three bounds cannot all join the active set.
+    let capped = QpSolverSettings {
+        max_active_set_rounds: 1,
+        ..QpSolverSettings::default()
+    };
+    let mut reduced = ReducedSolve::new(capped);
+    let s = reduced
+        .solve(&qp)
+        .expect("the full problem solves it")
+        .clone();
+    assert!(s.full_problem_fallback);
+    for i in 0..r.nv {
+        assert!(
+            s.vdot[i] >= qp.vdot_min[i] - 1e-7 && s.vdot[i] <= qp.vdot_max[i] + 1e-7,
+            "v̇[{i}] = {} outside [{}, {}]",
+            s.vdot[i],
+            qp.vdot_min[i],
+            qp.vdot_max[i]
+        );
+    }
+    let df = (s.objective - dense.objective).abs() / dense.objective.abs();
+    assert!(
+        df <= OBJ_REL_TOL,
+        "objective {} vs dense {}",
+        s.objective,
+        dense.objective
+    );
+    let dx = (x_of(&s) - x_of(&dense)).amax();
+    assert!(dx <= X_TOL, "fallback vs dense: {dx:e}");
+    // Without the tight bounds one solve settles, and the flag is down again.
+    let s = reduced.solve(&r.structured()).expect("reference").clone();
+    assert!(!s.full_problem_fallback);
+    check_against_reference("reduced after a fallback", &r, &x_of(&s), s.objective);
+}
+
 #[test]
 fn non_finite_input_fails_instead_of_returning_a_result() {
     let r = ReferenceQp::load();

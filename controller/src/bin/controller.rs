@@ -23,7 +23,7 @@ struct Args {
     #[arg(long, env = "LCM_DEFAULT_URL")]
     lcm_url: Option<String>,
     /// TOML file overriding controller settings (weights, gains, timing).
-    #[arg(long)]
+    #[arg(long, env = "FOOTHOLD_CONTROLLER_CONFIG")]
     config: Option<PathBuf>,
     /// Real-time mode: EST_ROBOT_STATE older than --stale-ms means safe damping.
     #[arg(long)]

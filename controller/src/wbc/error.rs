@@ -33,6 +33,8 @@ pub enum WbcError {
     NonFiniteSolution,
     #[error("vdot bound active set did not settle after {0} re-solves")]
     ActiveSetLimit(u32),
+    #[error("reduced path: {reduced}; full problem: {full}")]
+    BothPathsFailed { reduced: String, full: String },
 }
 
 /// Fails with `NonFiniteInput(what)` when any value is NaN or infinite.

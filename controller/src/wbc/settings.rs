@@ -39,10 +39,11 @@ pub struct QpSolverSettings {
     pub max_active_set_rounds: u32,
     /// Re-solves in which held v̇ bounds are released one at a time. After them every
     /// held bound pushing the wrong way is released at once and bounds are only added;
-    /// a set still unsettled then fails the tick. Releasing one at a time had cycled
-    /// past the cap, and ten failed ticks in a row sent the controller to safe damping
-    /// mid-swing (`random-lines`, 3 of 5 falls). Returning the unsettled set's solution
-    /// instead gave bad commands in the 1.5 s before 4 of 4 falls on `lines`.
+    /// a set still unsettled is then solved as the full problem (path (b)). Releasing one
+    /// at a time had cycled past the cap, and ten failed ticks in a row sent the
+    /// controller to safe damping mid-swing (`random-lines`, 3 of 5 falls). Returning the
+    /// unsettled set's solution instead gave bad commands in the 1.5 s before 4 of 4
+    /// falls on `lines`.
     pub max_release_rounds: u32,
     /// Accept clarabel's `AlmostSolved` (reduced accuracy) as a solution.
     pub accept_almost_solved: bool,

@@ -21,6 +21,8 @@ pub struct QpSolution {
     pub clarabel_time_s: f64,
     /// Whole solve call, including setup/elimination (s).
     pub total_time_s: f64,
+    /// The reduced path failed and this is the full problem's solution.
+    pub full_problem_fallback: bool,
 }
 
 impl QpSolution {
@@ -35,6 +37,7 @@ impl QpSolution {
             active_vdot_bounds: 0,
             clarabel_time_s: 0.0,
             total_time_s: 0.0,
+            full_problem_fallback: false,
         }
     }
 
@@ -54,5 +57,6 @@ impl QpSolution {
         self.active_vdot_bounds = other.active_vdot_bounds;
         self.clarabel_time_s = other.clarabel_time_s;
         self.total_time_s = other.total_time_s;
+        self.full_problem_fallback = other.full_problem_fallback;
     }
 }

@@ -15,7 +15,8 @@
 //! right way, which are the KKT conditions of the full QP, bounds included. After
 //! `max_release_rounds` re-solves every wrong-signed bound is released at once and then
 //! bounds are only added, which settles most sets that releasing one at a time would
-//! cycle through; one still unsettled then fails the tick. K carries
+//! cycle through; one still unsettled is solved again as the full problem (path (b),
+//! the bounds as clarabel inequalities), as is any other failure of this path. K carries
 //! over to the next tick as a warm start. An optional ρ ≤ ρ_max is handled the same
 //! lazily: its rows join the problem the first time a solution exceeds it. General rows
 //! G ρ ≤ h (the ankle torque limits) involve ρ alone, so clarabel takes them as they are.
@@ -34,7 +35,7 @@ use super::qp::WbcQp;
 use super::settings::QpSolverSettings;
 use super::solution::QpSolution;
 use super::solve_common::accept_solution;
-use super::solve_reused::fast_settings;
+use super::solve_reused::{fast_settings, ReusedSolve};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Held {
@@ -307,6 +308,8 @@ pub struct ReducedSolve {
     /// ρ_max is rarely reached, so its rows are left out until a solution exceeds it;
     /// from then on this solver keeps them.
     rho_max_rows: bool,
+    /// The full problem, for the ticks this path cannot solve.
+    full_problem: ReusedSolve,
 }
 
 impl ReducedSolve {
@@ -317,6 +320,7 @@ impl ReducedSolve {
         clarabel_settings.equilibrate_enable = settings.reduced_equilibrate;
         Self {
             clarabel_settings,
+            full_problem: ReusedSolve::new(settings.clone()),
             settings,
             work: None,
             solver: None,
@@ -338,6 +342,7 @@ impl ReducedSolve {
         out.iterations = 0;
         out.solves = 0;
         out.clarabel_time_s = 0.0;
+        out.full_problem_fallback = false;
         let mut result = self.solve_active_set(qp, start);
         if matches!(result, Ok(false)) {
             // A ρ exceeded ρ_max: rebuild with its rows (keeping the v̇ active set).
@@ -360,14 +365,26 @@ impl ReducedSolve {
                 ))
             }
         });
-        if result.is_err() {
+        if let Err(reduced_error) = result {
             // Start the next tick from a clean active set and a fresh solver.
             if let Some(w) = self.work.as_mut() {
                 w.held.fill(Held::Free);
             }
             self.solver = None;
+            // The same QP with every bound given to clarabel: an unsettled active set
+            // had failed ten ticks in a row mid-swing, which meant safe damping and a fall.
+            let full =
+                self.full_problem
+                    .solve(qp)
+                    .map_err(|full_error| WbcError::BothPathsFailed {
+                        reduced: reduced_error.to_string(),
+                        full: full_error.to_string(),
+                    })?;
+            self.solution.copy_from(full);
+            self.solution.full_problem_fallback = true;
+            self.solution.total_time_s = start.elapsed().as_secs_f64();
         }
-        result.map(|()| &self.solution)
+        Ok(&self.solution)
     }
 
     /// Ok(false) when a ρ exceeds ρ_max while its rows are left out.
@@ -465,7 +482,8 @@ impl ReducedSolve {
             }
             if growth_only {
                 // Still a bound pushing the wrong way: the set did not settle, and a
-                // command from it had preceded falls on `lines`; the tick fails.
+                // command from it had preceded falls on `lines`; the full problem
+                // solves this tick instead.
                 if most_wrong_multiplier(work, qp, y, &out.vdot, g_scale, false).is_some() {
                     return Err(WbcError::ActiveSetLimit(out.solves));
                 }
