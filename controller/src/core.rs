@@ -599,7 +599,11 @@ impl ControllerCore {
         self.pushed_on_hinge =
             hinge_stance && (pushed || self.pushed_on_hinge && self.lunging.is_active());
         let lunge_allowed = !hinge_stance || self.pushed_on_hinge;
-        let lunging = self.lunging.update(time, &icp, &safe) && lunge_allowed;
+        // Pushed there it lunges at once, though the ICP may still be between the feet:
+        // it would leave the safe area only as the next foot landed, too late for the
+        // next line to hold it (`lines`, 150 N: the walk went on in 3 of 8 pushed runs
+        // lunging at the landing, in 10 of 12 lunging at the push).
+        let lunging = self.lunging.update(time, &icp, &safe, self.pushed_on_hinge) && lunge_allowed;
         let cmp = self.cmp_law.evaluate(&CmpLawInput {
             icp,
             icp_desired: out.icp.icp,

@@ -22,7 +22,8 @@ pub struct LungingSettings {
     /// How long the ICP must be back inside before lunging ends [s].
     pub recovery_time: f64,
     /// In single support on a line or a point the robot lunges only when pushed: when
-    /// the ICP is this far from its reference [m], and until that lunge ends. Lunging
+    /// the ICP is this far from its reference [m], inside the safe area or not, and
+    /// until that lunge ends. Lunging
     /// there in the normal course of a step walked `lines` end to end in 7 of 18 runs,
     /// not lunging 8 of 12; a walk's ICP error there stays below 3.4 cm 99 % of the time.
     /// After a 150 N, 0.1 s lateral push there, 4 of 4 runs walked on with it, none of
@@ -88,10 +89,17 @@ impl Lunging {
         ConvexPolygon::hull(&pts[..n]).shrunk(shrink)
     }
 
-    /// Advances the switch with this tick's ICP; returns whether to lunge.
-    pub fn update(&mut self, time: f64, icp: &Vector2<f64>, safe_area: &ConvexPolygon) -> bool {
-        let inside =
-            !self.settings.enabled || safe_area.is_empty() || safe_area.signed_distance(icp) <= 0.0;
+    /// Advances the switch with this tick's ICP; returns whether to lunge. `pushed`
+    /// counts as outside the safe area wherever the ICP is.
+    pub fn update(
+        &mut self,
+        time: f64,
+        icp: &Vector2<f64>,
+        safe_area: &ConvexPolygon,
+        pushed: bool,
+    ) -> bool {
+        let inside = !self.settings.enabled
+            || !pushed && (safe_area.is_empty() || safe_area.signed_distance(icp) <= 0.0);
         if !self.active {
             if !inside {
                 self.active = true;
@@ -147,17 +155,36 @@ mod tests {
         let area = square(0.0, 0.1);
         let inside = Vector2::new(0.0, 0.0);
         let outside = Vector2::new(0.15, 0.0);
-        assert!(!l.update(0.0, &inside, &area));
-        assert!(l.update(0.001, &outside, &area));
+        assert!(!l.update(0.0, &inside, &area, false));
+        assert!(l.update(0.001, &outside, &area, false));
         assert_eq!(l.entries, 1);
         // Back inside, but not yet for recovery_time.
-        assert!(l.update(0.002, &inside, &area));
-        assert!(l.update(0.05, &inside, &area));
+        assert!(l.update(0.002, &inside, &area, false));
+        assert!(l.update(0.05, &inside, &area, false));
         // Out again: the recovery clock restarts.
-        assert!(l.update(0.06, &outside, &area));
-        assert!(l.update(0.07, &inside, &area));
-        assert!(l.update(0.169, &inside, &area));
-        assert!(!l.update(0.171, &inside, &area));
+        assert!(l.update(0.06, &outside, &area, false));
+        assert!(l.update(0.07, &inside, &area, false));
+        assert!(l.update(0.169, &inside, &area, false));
+        assert!(!l.update(0.171, &inside, &area, false));
         assert_eq!(l.entries, 1);
+    }
+
+    /// Pushed (on a line stance) it lunges with the ICP inside the safe area, and ends
+    /// the same way once the push is over; switched off, it never lunges.
+    #[test]
+    fn a_push_starts_lunging_inside_the_safe_area_unless_switched_off() {
+        let mut l = Lunging::default();
+        let area = square(0.0, 0.1);
+        let inside = Vector2::new(0.0, 0.0);
+        assert!(!l.update(0.0, &inside, &area, false));
+        assert!(l.update(0.001, &inside, &area, true));
+        assert!(l.update(0.05, &inside, &area, false));
+        assert!(!l.update(0.2, &inside, &area, false));
+        let mut off = Lunging::new(LungingSettings {
+            enabled: false,
+            ..LungingSettings::default()
+        });
+        assert!(!off.update(0.0, &inside, &area, true));
+        assert!(!off.update(0.001, &Vector2::new(0.15, 0.0), &area, true));
     }
 }
