@@ -1,5 +1,6 @@
 //! When to lunge (paper §IV-C; DESIGN §4). The ICP must stay in a safe area: the
-//! support plus the next foothold, shrunk by a margin. Once it leaves, the linear
+//! support plus the next foothold, shrunk by a margin. Once it leaves (or, on a line or
+//! a point stance, once a push puts it far from its reference), the linear
 //! momentum weight goes high and the desired CMP may leave the support by a bounded
 //! distance; the QP then makes the difference between CMP and CoP with upper-body
 //! angular momentum. Lunging ends when the ICP has been back inside the safe area for
@@ -23,11 +24,10 @@ pub struct LungingSettings {
     pub recovery_time: f64,
     /// In single support on a line or a point the robot lunges only when pushed: when
     /// the ICP is this far from its reference [m], inside the safe area or not, and
-    /// until that lunge ends. Lunging
-    /// there in the normal course of a step walked `lines` end to end in 7 of 18 runs,
-    /// not lunging 8 of 12; a walk's ICP error there stays below 3.4 cm 99 % of the time.
-    /// After a 150 N, 0.1 s lateral push there, 4 of 4 runs walked on with it, none of
-    /// 4 without.
+    /// until that lunge ends. Lunging there in the normal course of a step walked
+    /// `lines` end to end in 7 of 18 runs, not lunging 8 of 12; a walk's ICP error there
+    /// stays below 3.4 cm 99 % of the time. After a 150 N, 0.1 s lateral push there, 10
+    /// of 12 runs walked on, 1 of 4 with lunging off.
     pub hinge_push_icp_error: f64,
 }
 
