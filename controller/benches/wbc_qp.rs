@@ -90,6 +90,19 @@ fn criterion_benches(c: &mut Criterion, r: &ReferenceQp) {
                 .objective
         })
     });
+    // The worst tick: the active set may not settle (capped at one re-solve here), and
+    // the full problem solves it again from a fresh reduced solver.
+    let mut falling_back = ReducedSolve::new(QpSolverSettings {
+        max_active_set_rounds: 1,
+        ..settings.clone()
+    });
+    g.bench_function("d_reduced_unsettled_then_full_problem", |b| {
+        b.iter(|| {
+            let s = falling_back.solve(black_box(&bounded)).expect("solves");
+            assert!(s.full_problem_fallback);
+            s.objective
+        })
+    });
     g.finish();
 
     let input = standing_tick();
