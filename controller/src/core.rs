@@ -44,6 +44,14 @@ pub struct SafetySettings {
     pub ankle_torque_in_qp: AnkleTorqueRows,
     /// Fraction of the ankle effort limits those rows allow.
     pub ankle_torque_qp_fraction: f64,
+    /// No lunging for this long after a foot lands on a line or a point [s]. Landing,
+    /// the foot carries little F_z, so the ankle-feasible support is the other foot's
+    /// and the ICP seems outside it: lunging then put the desired CMP up to 4 cm beyond
+    /// the new line, the foot took the whole weight in one tick and rolled onto the
+    /// block's face, its ankle roll at its limit. At 0.15 `lines` walked end to end in
+    /// 15 of 16 runs (4 of 8 in each of three sets at 0), `random-lines` 4 of 8 (118
+    /// steps over seeds 1 to 8, against 88 and 103), `point` 5 of 8 (4 and 5).
+    pub hinge_landing_no_lunge_time: f64,
 }
 
 impl Default for SafetySettings {
@@ -55,6 +63,7 @@ impl Default for SafetySettings {
             ankle_torque_margin: 0.85,
             ankle_torque_in_qp: AnkleTorqueRows::Off,
             ankle_torque_qp_fraction: 1.0,
+            hinge_landing_no_lunge_time: 0.15,
         }
     }
 }
@@ -217,6 +226,8 @@ pub struct ControllerCore {
     lunging: Lunging,
     /// Lunging on a line or point stance, after a push (see `hinge_push_icp_error`).
     pushed_on_hinge: bool,
+    /// When each foot last landed on a line or a point.
+    hinge_landing_time: [Option<f64>; 2],
     walking: Option<Walking>,
     footholds: [FootholdEstimator; 2],
     full_sole: ConvexPolygon,
@@ -311,6 +322,7 @@ impl ControllerCore {
             cmp_law: CmpLaw::new(settings.cmp),
             lunging: Lunging::new(settings.lunging),
             pushed_on_hinge: false,
+            hinge_landing_time: [None; 2],
             whole_body,
             walking: None,
             footholds: [
@@ -536,6 +548,8 @@ impl ControllerCore {
                 (!step.foothold.is_empty()).then_some((&step.foothold, step.foothold_kind));
             let explore = step.explore && self.settings.walking.explore_footholds;
             self.footholds[step.side.index()].touchdown(time, expected, explore);
+            self.hinge_landing_time[step.side.index()] =
+                step.foothold_kind.is_hinge().then_some(time);
         }
         // Foothold estimation on the feet in contact.
         let dt = self.settings.wbc.dt;
@@ -598,7 +612,12 @@ impl ControllerCore {
         let pushed = (icp - out.icp.icp).norm() > self.settings.lunging.hinge_push_icp_error;
         self.pushed_on_hinge =
             hinge_stance && (pushed || self.pushed_on_hinge && self.lunging.is_active());
-        let lunge_allowed = !hinge_stance || self.pushed_on_hinge;
+        let landing = self
+            .hinge_landing_time
+            .iter()
+            .flatten()
+            .any(|t0| time - t0 < self.settings.safety.hinge_landing_no_lunge_time);
+        let lunge_allowed = (!hinge_stance || self.pushed_on_hinge) && !landing;
         // Pushed there it lunges at once, though the ICP may still be between the feet:
         // it would leave the safe area only as the next foot landed, too late for the
         // next line to hold it (`lines`, 150 N: the walk went on in 3 of 8 pushed runs

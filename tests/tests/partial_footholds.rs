@@ -288,16 +288,16 @@ fn edges_nobody_knew_of_are_found_by_exploration() -> Result<()> {
     Ok(())
 }
 
-/// Must-show (d): on `lines`, in single support on an edge, a lateral push (140 N for
+/// Must-show (d): on `lines`, in single support on an edge, a lateral push (150 N for
 /// 0.1 s, or `FOOTHOLD_PUSH_N`); the robot recovers by lunging: CONTROLLER_STATUS shows the
 /// desired CMP outside the support (the stance line) while it does, and the walk goes on
-/// four more steps. Session 15, lunging from the push on: at 140 N 20 of 20 runs lunged
-/// and walked on; with lunging off 4 of 4 walked on too, so 140 N shows the lunge, not
-/// that only the lunge recovers. That is shown at 150 N, too near this model's limit
-/// for CI: 10 of 12 walked on lunging, 1 of 4 without it (3 fell).
+/// four more steps. Session 15 (lunging from the push, none just after a landing on a
+/// line): 20 of 20 runs lunged and walked on; with lunging off 3 of 4 fell and the
+/// fourth walked on without it. At 140 N 28 of 28 lunged and walked on, but 4 of 4 did
+/// also with lunging off.
 #[test]
 fn a_lateral_push_on_a_line_stance_is_recovered_by_lunging() -> Result<()> {
-    let force: f64 = std::env::var("FOOTHOLD_PUSH_N").map_or(Ok(140.0), |v| v.parse())?;
+    let force: f64 = std::env::var("FOOTHOLD_PUSH_N").map_or(Ok(150.0), |v| v.parse())?;
     // Later in the 0.44 s swing the ICP error stays under the lunge threshold
     // (`hinge_push_icp_error`) until the landing, which alone recovers: at 0.15 s 2 of 4
     // runs lunged, at 0.2 s none of 4 (all 8 walked on).
