@@ -182,6 +182,35 @@ fn with_largest_vdot_halved(r: &ReferenceQp, k: usize) -> WbcQp {
     qp
 }
 
+/// `s` keeps every v̇ within its bounds (to `tol`) and reaches the optimum of the dense
+/// path, which has every bound as a constraint.
+fn assert_at_the_bounded_optimum(
+    name: &str,
+    qp: &WbcQp,
+    s: &QpSolution,
+    dense: &QpSolution,
+    tol: f64,
+) {
+    for i in 0..qp.nv() {
+        assert!(
+            s.vdot[i] >= qp.vdot_min[i] - tol && s.vdot[i] <= qp.vdot_max[i] + tol,
+            "{name}: v̇[{i}] = {} outside [{}, {}]",
+            s.vdot[i],
+            qp.vdot_min[i],
+            qp.vdot_max[i]
+        );
+    }
+    let df = (s.objective - dense.objective).abs() / dense.objective.abs();
+    assert!(
+        df <= OBJ_REL_TOL,
+        "{name}: objective {} vs dense {}",
+        s.objective,
+        dense.objective
+    );
+    let dx = (x_of(s) - x_of(dense)).amax();
+    assert!(dx <= X_TOL, "{name} vs dense with active bounds: {dx:e}");
+}
+
 #[test]
 fn an_active_vdot_bound_is_enforced_by_re_solving() {
     let r = ReferenceQp::load();
@@ -198,25 +227,7 @@ fn an_active_vdot_bound_is_enforced_by_re_solving() {
         "the bound had to be added by a re-solve"
     );
     assert!(reduced.active_vdot_bounds >= 1);
-    for i in 0..r.nv {
-        assert!(
-            reduced.vdot[i] >= qp.vdot_min[i] - 1e-9 && reduced.vdot[i] <= qp.vdot_max[i] + 1e-9,
-            "v̇[{i}] = {} outside [{}, {}]",
-            reduced.vdot[i],
-            qp.vdot_min[i],
-            qp.vdot_max[i]
-        );
-    }
-    // Same optimum as the dense path, which has every bound as a constraint.
-    let df = (reduced.objective - dense.objective).abs() / dense.objective.abs();
-    assert!(
-        df <= OBJ_REL_TOL,
-        "objective {} vs dense {}",
-        reduced.objective,
-        dense.objective
-    );
-    let dx = (x_of(&reduced) - x_of(&dense)).amax();
-    assert!(dx <= X_TOL, "reduced vs dense with active bounds: {dx:e}");
+    assert_at_the_bounded_optimum("reduced", &qp, &reduced, &dense, 1e-9);
     assert!(
         dense.objective > r.objective_ref,
         "tightening must cost something"
@@ -303,24 +314,7 @@ fn an_unsettled_active_set_is_solved_as_the_full_problem() {
         .expect("the full problem solves it")
         .clone();
     assert!(s.full_problem_fallback);
-    for i in 0..r.nv {
-        assert!(
-            s.vdot[i] >= qp.vdot_min[i] - 1e-7 && s.vdot[i] <= qp.vdot_max[i] + 1e-7,
-            "v̇[{i}] = {} outside [{}, {}]",
-            s.vdot[i],
-            qp.vdot_min[i],
-            qp.vdot_max[i]
-        );
-    }
-    let df = (s.objective - dense.objective).abs() / dense.objective.abs();
-    assert!(
-        df <= OBJ_REL_TOL,
-        "objective {} vs dense {}",
-        s.objective,
-        dense.objective
-    );
-    let dx = (x_of(&s) - x_of(&dense)).amax();
-    assert!(dx <= X_TOL, "fallback vs dense: {dx:e}");
+    assert_at_the_bounded_optimum("fallback", &qp, &s, &dense, 1e-7);
     // Without the tight bounds one solve settles, and the flag is down again.
     let s = reduced.solve(&r.structured()).expect("reference").clone();
     assert!(!s.full_problem_fallback);
