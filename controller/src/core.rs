@@ -44,14 +44,6 @@ pub struct SafetySettings {
     pub ankle_torque_in_qp: AnkleTorqueRows,
     /// Fraction of the ankle effort limits those rows allow.
     pub ankle_torque_qp_fraction: f64,
-    /// No lunging for this long after a foot lands on a line or a point [s]. Landing,
-    /// the foot carries little F_z, so the ankle-feasible support is the other foot's
-    /// and the ICP seems outside it: lunging then put the desired CMP up to 4 cm beyond
-    /// the new line, the foot took the whole weight in one tick and rolled onto the
-    /// block's face, its ankle roll at its limit. At 0.15 `lines` walked end to end in
-    /// 15 of 16 runs (4 of 8 in each of three sets at 0), `random-lines` 4 of 8 (118
-    /// steps over seeds 1 to 8, against 88 and 103), `point` 5 of 8 (4 and 5).
-    pub hinge_landing_no_lunge_time: f64,
 }
 
 impl Default for SafetySettings {
@@ -63,7 +55,6 @@ impl Default for SafetySettings {
             ankle_torque_margin: 0.85,
             ankle_torque_in_qp: AnkleTorqueRows::Off,
             ankle_torque_qp_fraction: 1.0,
-            hinge_landing_no_lunge_time: 0.15,
         }
     }
 }
@@ -616,7 +607,7 @@ impl ControllerCore {
             .hinge_landing_time
             .iter()
             .flatten()
-            .any(|t0| time - t0 < self.settings.safety.hinge_landing_no_lunge_time);
+            .any(|t0| time - t0 < self.settings.lunging.hinge_landing_pause);
         let lunge_allowed = (!hinge_stance || self.pushed_on_hinge) && !landing;
         // Pushed there it lunges at once, though the ICP may still be between the feet:
         // it would leave the safe area only as the next foot landed, too late for the

@@ -27,8 +27,16 @@ pub struct LungingSettings {
     /// until that lunge ends. Lunging there in the normal course of a step walked
     /// `lines` end to end in 7 of 18 runs, not lunging 8 of 12; a walk's ICP error there
     /// stays below 3.4 cm 99 % of the time. After a 150 N, 0.1 s lateral push there, 10
-    /// of 12 runs walked on, 1 of 4 with lunging off.
+    /// of 12 runs walked on (20 of 20 with `hinge_landing_pause`), 1 of 4 with lunging off.
     pub hinge_push_icp_error: f64,
+    /// No lunging for this long after a foot lands on a line or a point [s]. Landing,
+    /// the foot carries little F_z, so the ankle-feasible support is the other foot's
+    /// and the ICP seems outside it: lunging then put the desired CMP up to 4 cm beyond
+    /// the new line, the foot took the whole weight in one tick and rolled onto the
+    /// block's face, its ankle roll at its limit. At 0.15 `lines` walked end to end in
+    /// 15 of 16 runs (4 of 8 in each of three sets at 0), `random-lines` 4 of 8 (118
+    /// steps over seeds 1 to 8, against 88 and 103), `point` 5 of 8 (4 and 5).
+    pub hinge_landing_pause: f64,
 }
 
 impl Default for LungingSettings {
@@ -39,6 +47,7 @@ impl Default for LungingSettings {
             double_support_shrink: 0.01,
             recovery_time: 0.1,
             hinge_push_icp_error: 0.04,
+            hinge_landing_pause: 0.15,
         }
     }
 }
