@@ -182,6 +182,17 @@ fn with_largest_vdot_halved(r: &ReferenceQp, k: usize) -> WbcQp {
     qp
 }
 
+/// `s` reaches the dense path's objective within `OBJ_REL_TOL`.
+fn assert_objective_matches(name: &str, s: &QpSolution, dense: &QpSolution) {
+    let df = (s.objective - dense.objective).abs() / dense.objective.abs();
+    assert!(
+        df <= OBJ_REL_TOL,
+        "{name}: objective {} vs dense {}",
+        s.objective,
+        dense.objective
+    );
+}
+
 /// `s` keeps every v̇ within its bounds (to `tol`) and reaches the optimum of the dense
 /// path, which has every bound as a constraint.
 fn assert_at_the_bounded_optimum(
@@ -200,13 +211,7 @@ fn assert_at_the_bounded_optimum(
             qp.vdot_max[i]
         );
     }
-    let df = (s.objective - dense.objective).abs() / dense.objective.abs();
-    assert!(
-        df <= OBJ_REL_TOL,
-        "{name}: objective {} vs dense {}",
-        s.objective,
-        dense.objective
-    );
+    assert_objective_matches(name, s, dense);
     let dx = (x_of(s) - x_of(dense)).amax();
     assert!(dx <= X_TOL, "{name} vs dense with active bounds: {dx:e}");
 }
@@ -391,13 +396,7 @@ fn a_binding_rho_max_is_enforced_by_the_reduced_path() {
     assert!(reduced.solves >= 2, "the cap needed a re-solve");
     assert!(reduced.rho.iter().all(|&p| p <= 120.0 + 1e-7));
     assert!(reduced.rho.amax() > 119.9, "the cap binds");
-    let df = (reduced.objective - dense.objective).abs() / dense.objective.abs();
-    assert!(
-        df <= OBJ_REL_TOL,
-        "objective {} vs dense {}",
-        reduced.objective,
-        dense.objective
-    );
+    assert_objective_matches("reduced (rho_max)", &reduced, &dense);
     assert!((x_of(&reduced) - x_of(&dense)).amax() <= X_TOL);
     // Back to the reference: the rows stay, the optimum is the reference one.
     let s = reduced_solver
