@@ -10,6 +10,7 @@
 
 use crate::balance::cmp_law::{CmpLaw, CmpLawInput, CmpLawSettings};
 use crate::balance::com_height::{ComHeight, ComHeightSettings};
+use crate::balance::leg_stretch::{com_height_cap, SupportLeg};
 use crate::balance::lunging::{Lunging, LungingSettings};
 use crate::foothold::{FootMeasurement, FootholdEstimator, FootholdEstimatorSettings};
 use crate::polygon::{ConvexPolygon, MAX_VERTICES};
@@ -239,6 +240,8 @@ pub struct ControllerCore {
     last_time: f64,
     /// The ankles' effort limits [pitch (aky), roll (akx)] [N m].
     ankle_effort: [f64; 2],
+    /// A support leg's length with its knee at `walking.com_height_min_knee` [m].
+    leg_length_max: Option<f64>,
     /// FOOTHOLD_DEBUG set: print the joints whose torques saturate.
     debug_saturation: bool,
 }
@@ -309,6 +312,10 @@ impl ControllerCore {
             whole_body.effort_limits()[j]
         };
         let ankle_effort = [effort_of("l_leg_aky"), effort_of("l_leg_akx")];
+        let leg_length_max = settings
+            .walking
+            .com_height_leg_cap
+            .then(|| whole_body.leg_length_at_knee(settings.walking.com_height_min_knee));
         Ok(Self {
             cmp_law: CmpLaw::new(settings.cmp),
             lunging: Lunging::new(settings.lunging),
@@ -337,6 +344,7 @@ impl ControllerCore {
             plan_id: 0,
             last_time: f64::NAN,
             ankle_effort,
+            leg_length_max,
             debug_saturation: std::env::var_os("FOOTHOLD_DEBUG").is_some(),
             settings,
         })
@@ -666,14 +674,54 @@ impl ControllerCore {
         // on `lines` recovered less often (5 of 10, against 8 of 8 without the reserve
         // and 7 of 8 with it ending once a foot stands higher).
         let w = &self.settings.walking;
+        // The swing leg counts with its ankle where it lands: reaching a long step at the
+        // standing height, it arrived straight and stayed locked there once loaded. The
+        // cap holds only while a foot in contact or landing has a partial foothold: on
+        // full footholds, as in the flat main walk, it lowered the CoM 5 to 18 cm in the
+        // weight shifts, and 9 of 10 walks fell (5 of 5 walked without it).
+        let lead = icp - kin.com.xy();
+        let lead = Vector3::new(lead.x, lead.y, 0.0);
+        let landing = match out.phase {
+            Phase::Swing { step } => Some(&walking.steps()[step]),
+            _ => None,
+        };
+        let partial = |kind| {
+            matches!(
+                kind,
+                FootholdKind::Partial | FootholdKind::Line | FootholdKind::Point
+            )
+        };
+        let partial = landing.is_some_and(|s| partial(s.foothold_kind))
+            || (0..2).any(|side| out.in_contact[side] && partial(self.footholds[side].kind()));
+        let landing_leg = landing.map(|step| {
+            let side = step.side.index();
+            let ankle_in_sole = kin.sole_pose[side].inverse() * Point3::from(kin.ankle[side]);
+            SupportLeg {
+                hip: kin.hip[side] + lead,
+                ankle: (step.sole_pose * ankle_in_sole).coords,
+            }
+        });
+        let support_legs = (0..2)
+            .filter(|&side| out.in_contact[side])
+            .map(|side| SupportLeg {
+                hip: kin.hip[side] + lead,
+                ankle: kin.ankle[side],
+            })
+            .chain(landing_leg);
+        let leg_cap = self
+            .leg_length_max
+            .filter(|_| partial)
+            .and_then(|l| com_height_cap(kin.com.z, support_legs, l));
         let com_height = self.com_height.update(
             dt,
             support_z,
             walking.steps().iter().map(|s| s.sole_pose.translation.z),
+            leg_cap,
             &ComHeightSettings {
                 reserve: w.com_height_reserve,
                 step_up: w.com_height_step_up,
                 time_constant: w.com_height_time_constant,
+                rise_time_constant: w.com_height_rise_time_constant,
             },
         );
         let desired = WholeBodyDesired {

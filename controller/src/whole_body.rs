@@ -7,6 +7,7 @@
 // Per-foot loops index several parallel [left, right] arrays at once.
 #![allow(clippy::needless_range_loop)]
 
+use crate::balance::leg_stretch::LegGeometry;
 use crate::robot_state::RobotState;
 use crate::walking::{Side, SwingSample};
 use crate::wbc::inverse_dynamics::ContactForce;
@@ -131,6 +132,9 @@ pub struct Kinematics {
     pub sole_linear_velocity: [Vector3<f64>; 2],
     pub sole_angular_velocity: [Vector3<f64>; 2],
     pub pelvis_rotation: UnitQuaternion<f64>,
+    /// Each leg's hip-pitch and ankle-pitch joints, world frame (`balance::leg_stretch`).
+    pub hip: [Vector3<f64>; 2],
+    pub ankle: [Vector3<f64>; 2],
 }
 
 /// This tick's desireds from walking, balance and foothold estimation.
@@ -201,6 +205,10 @@ pub struct WholeBodyController {
     /// The ankle joints' centre (the foot body's origin) in each sole frame.
     ankle_in_sole: [Vector3<f64>; 2],
     pelvis_frame: usize,
+    /// The bodies of each leg's hip-pitch and ankle-pitch joints.
+    hip_body: [usize; 2],
+    ankle_body: [usize; 2],
+    legs: [LegGeometry; 2],
     chest_frame: usize,
     jac: [Matrix6xX<f64>; 4],
     jac_dyn: [DMatrix<f64>; 2],
@@ -270,6 +278,18 @@ impl WholeBodyController {
         ];
         let ankle_in_sole = sole_frames.map(|f| model.frames[f].placement.inverse().trans);
         let pelvis_frame = frame(&model, "pelvis")?;
+        let missing_leg =
+            || WbcError::InvalidInput("the model lacks a leg joint the controller needs");
+        let body = |name: &str| model.body_of_joint(name).ok_or_else(missing_leg);
+        let hip_body = [body("l_leg_hpy")?, body("r_leg_hpy")?];
+        let ankle_body = [body("l_leg_aky")?, body("r_leg_aky")?];
+        let leg = |knee: &str, ankle: &str| {
+            LegGeometry::from_model(&model, knee, ankle).ok_or_else(missing_leg)
+        };
+        let legs = [
+            leg("l_leg_kny", "l_leg_aky")?,
+            leg("r_leg_kny", "r_leg_aky")?,
+        ];
         let chest_frame = frame(&model, "utorso")?;
         let data = Data::new(&model);
         let qp = WholeBodyQp::new(settings, qp_limits, nv)?;
@@ -280,6 +300,9 @@ impl WholeBodyController {
             sole_frames,
             ankle_in_sole,
             pelvis_frame,
+            hip_body,
+            ankle_body,
+            legs,
             chest_frame,
             jac: std::array::from_fn(|_| Matrix6xX::zeros(nv)),
             jac_dyn: std::array::from_fn(|_| DMatrix::zeros(6, nv)),
@@ -314,6 +337,14 @@ impl WholeBodyController {
 
     pub fn model(&self) -> &Model {
         &self.model
+    }
+
+    /// The shorter leg's hip-to-ankle length with its knee at `q` [m].
+    pub fn leg_length_at_knee(&self, q: f64) -> f64 {
+        self.legs
+            .iter()
+            .map(|l| l.length_at_knee(q))
+            .fold(f64::INFINITY, f64::min)
     }
 
     pub fn effort_limits(&self) -> &[f64; NUM_JOINTS] {
@@ -380,6 +411,8 @@ impl WholeBodyController {
             pelvis_rotation: UnitQuaternion::from_rotation_matrix(
                 &Rotation3::from_matrix_unchecked(pelvis.rot),
             ),
+            hip: self.hip_body.map(|b| data.o_m_i[b].trans),
+            ankle: self.ankle_body.map(|b| data.o_m_i[b].trans),
         };
         self.kinematics = Some(k);
         Ok(k)

@@ -11,6 +11,7 @@ pub struct ComHeightSettings {
     pub reserve: f64,
     pub step_up: f64,
     pub time_constant: f64,
+    pub rise_time_constant: f64,
 }
 
 /// The set-point and what it was set from.
@@ -41,12 +42,14 @@ impl ComHeight {
     }
 
     /// Advance by `dt` with the lowest and highest soles in contact (none: keep the last
-    /// set-point) and the heights of the walk's planned soles.
+    /// set-point), the heights of the walk's planned soles and the support legs' cap
+    /// (`balance::leg_stretch`).
     pub fn update(
         &mut self,
         dt: f64,
         support_z: Option<(f64, f64)>,
         planned_soles_z: impl IntoIterator<Item = f64>,
+        leg_cap: Option<f64>,
         settings: &ComHeightSettings,
     ) -> f64 {
         let Some((lowest, highest)) = support_z else {
@@ -61,10 +64,25 @@ impl ComHeight {
             } else {
                 0.0
             };
-        let target = self.standing.min(lowest + self.above_feet - reserve);
-        let alpha = (dt / settings.time_constant.max(dt)).min(1.0);
+        let target = self
+            .standing
+            .min(lowest + self.above_feet - reserve)
+            .min(leg_cap.unwrap_or(f64::INFINITY));
+        // Up slower than down: rising straight after a long step pulled a barely loaded
+        // leg straight on a post.
+        let time_constant = if target > self.set_point {
+            settings.rise_time_constant
+        } else {
+            settings.time_constant
+        };
+        let alpha = (dt / time_constant.max(dt)).min(1.0);
         self.set_point += (target - self.set_point) * alpha;
         self.set_point
+    }
+
+    /// The standing height, lowered by the drop [m, world z].
+    pub fn standing(&self) -> f64 {
+        self.standing
     }
 
     pub fn set_point(&self) -> f64 {
@@ -90,13 +108,14 @@ mod tests {
         reserve: 0.04,
         step_up: 0.03,
         time_constant: 0.2,
+        rise_time_constant: 0.2,
     };
     /// A walk from the ground onto stones 8 cm up.
     const ONTO_STONES: [f64; 3] = [0.0, 0.08, 0.08];
 
     fn settle(h: &mut ComHeight, support: (f64, f64), plan: &[f64]) -> f64 {
         for _ in 0..3000 {
-            h.update(1e-3, Some(support), plan.iter().copied(), &SETTINGS);
+            h.update(1e-3, Some(support), plan.iter().copied(), None, &SETTINGS);
         }
         h.set_point()
     }
@@ -126,11 +145,27 @@ mod tests {
     #[test]
     fn the_set_point_lags_and_holds_without_contact() {
         let mut h = ComHeight::new(1.17, 0.0, 0.0);
-        let first = h.update(1e-3, Some((0.0, 0.0)), ONTO_STONES, &SETTINGS);
+        let first = h.update(1e-3, Some((0.0, 0.0)), ONTO_STONES, None, &SETTINGS);
         // one tick of a 0.2 s lag moves 1/200 of the 4 cm
         assert!((first - (1.17 - 0.04 / 200.0)).abs() < 1e-9);
-        let held = h.update(1e-3, None, ONTO_STONES, &SETTINGS);
+        let held = h.update(1e-3, None, ONTO_STONES, None, &SETTINGS);
         assert_eq!(held, first);
+    }
+
+    #[test]
+    fn a_stretched_leg_lowers_it_through_the_same_lag() {
+        let mut h = ComHeight::new(1.17, 0.0, 0.0);
+        let first = h.update(1e-3, Some((0.0, 0.0)), [0.0], Some(1.15), &SETTINGS);
+        assert!((first - (1.17 - 0.02 / 200.0)).abs() < 1e-9);
+        for _ in 0..3000 {
+            h.update(1e-3, Some((0.0, 0.0)), [0.0], Some(1.15), &SETTINGS);
+        }
+        assert!((h.set_point() - 1.15).abs() < 1e-6);
+        // a cap above the standing height changes nothing
+        for _ in 0..3000 {
+            h.update(1e-3, Some((0.0, 0.0)), [0.0], Some(1.30), &SETTINGS);
+        }
+        assert!((h.set_point() - 1.17).abs() < 1e-6);
     }
 
     #[test]

@@ -1,9 +1,11 @@
 //! Balance: the ICP reference from upcoming footsteps, the CMP feedback law (paper §IV;
-//! DESIGN §4) and the CoM height set-point.
+//! DESIGN §4) and the CoM height set-point, capped where a support leg would stretch
+//! straight.
 
 pub mod cmp_law;
 pub mod com_height;
 pub mod icp_plan;
+pub mod leg_stretch;
 pub mod lunging;
 
 pub use cmp_law::{CmpLaw, CmpLawSettings};

@@ -149,8 +149,15 @@ pub struct WalkingSettings {
     /// How much higher than the feet the robot stood on a planned sole is for a step up
     /// [m].
     pub com_height_step_up: f64,
-    /// Time constant of the set-point's lag [s].
+    /// Time constant of the set-point's lag [s], going down and going up.
     pub com_height_time_constant: f64,
+    pub com_height_rise_time_constant: f64,
+    /// On: while a foot in contact or landing has a partial foothold, the CoM is kept
+    /// low enough that each leg in contact, and the swing leg at its landing, its hip
+    /// taken where the ICP leads the CoM, is no longer than with its knee
+    /// `com_height_min_knee` bent [rad] (`balance::leg_stretch`).
+    pub com_height_leg_cap: bool,
+    pub com_height_min_knee: f64,
 }
 
 impl Default for WalkingSettings {
@@ -191,6 +198,9 @@ impl Default for WalkingSettings {
             com_height_reserve: 0.04,
             com_height_step_up: 0.03,
             com_height_time_constant: 0.2,
+            com_height_rise_time_constant: 1.0,
+            com_height_leg_cap: true,
+            com_height_min_knee: 0.4,
         }
     }
 }
