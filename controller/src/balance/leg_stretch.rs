@@ -22,8 +22,9 @@ pub struct LegGeometry {
 }
 
 impl LegGeometry {
-    /// From the bodies moved by `hip_pitch`, `knee` and `ankle_pitch` (URDF joint names);
-    /// `None` if the model lacks them or the knee is not revolute.
+    /// From the bodies moved by `knee` and `ankle_pitch` (URDF joint names), the knee's
+    /// parent being the hip-pitch joint's body; `None` if the model lacks them or the
+    /// knee is not revolute.
     pub fn from_model(model: &Model, knee: &str, ankle_pitch: &str) -> Option<Self> {
         let knee_body = &model.bodies[model.body_of_joint(knee)?];
         let ankle_body = &model.bodies[model.body_of_joint(ankle_pitch)?];
@@ -95,8 +96,8 @@ mod tests {
                 "at {q:.1} rad"
             );
         }
-        // the knee sits 5 cm behind the hip, so the leg is longest at atan(0.05 / 0.374)
-        // and a knee pulled straight past that snaps to its 0 rad limit
+        // the knee sits 5 cm behind the hip, so the leg is longest at atan(0.05 / 0.374),
+        // shorter both straight and at the standing bend
         let longest = 0.05f64.atan2(0.374);
         assert!(leg.length_at_knee(longest) > leg.length_at_knee(0.0));
         assert!(leg.length_at_knee(longest) > leg.length_at_knee(0.3));
