@@ -695,7 +695,7 @@ impl ControllerCore {
             || (0..2).any(|side| out.in_contact[side] && partial(self.footholds[side].kind()));
         let landing_leg = landing.map(|step| {
             let side = step.side.index();
-            let ankle_in_sole = kin.sole_pose[side].inverse() * Point3::from(kin.ankle[side]);
+            let ankle_in_sole = Point3::from(self.whole_body.ankle_in_sole(side));
             SupportLeg {
                 hip: kin.hip[side] + lead,
                 ankle: (step.sole_pose * ankle_in_sole).coords,

@@ -339,6 +339,11 @@ impl WholeBodyController {
         &self.model
     }
 
+    /// The ankle joints' centre in `side`'s sole frame [m].
+    pub fn ankle_in_sole(&self, side: usize) -> Vector3<f64> {
+        self.ankle_in_sole[side]
+    }
+
     /// The shorter leg's hip-to-ankle length with its knee at `q` [m].
     pub fn leg_length_at_knee(&self, q: f64) -> f64 {
         self.legs
