@@ -408,10 +408,10 @@ fn distance_to_segment(p: [f64; 2], line: &[[f64; 2]]) -> f64 {
 /// 50). Since a bounce off a post is caught and lunging leaves a swing onto a post alone
 /// the section is walked far more often, but not always: 6 of 6 runs of this test two at
 /// a time and 5 of 6 full-suite runs; 46 of 50 benchmark runs got through it. With the
-/// CoM lowered for stretched legs (session 16) 22 of 24 runs passed two at a time; the two
+/// CoM lowered for stretched legs (session 16) 36 of 38 runs passed two at a time; the two
 /// falls came after 7 landings, near 11.7 s.
 #[test]
-#[ignore = "issue 7 (c) is not reliable enough for CI yet: 22 of 24 runs passed in session \
+#[ignore = "issue 7 (c) is not reliable enough for CI yet: 36 of 38 runs passed in session \
             16 (the walk to the goal 6/6 and 15/16 in the benchmark); run it with --ignored"]
 fn walks_on_two_centimetre_posts_alternating_with_full_footholds() -> Result<()> {
     let (mut s, _, plan) = walk_to_the_goal("point")?;
