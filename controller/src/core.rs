@@ -681,19 +681,13 @@ impl ControllerCore {
         // weight shifts, and 9 of 10 walks fell (5 of 5 walked without it).
         let lead = icp - kin.com.xy();
         let lead = Vector3::new(lead.x, lead.y, 0.0);
-        let landing = match out.phase {
+        let landing_step = match out.phase {
             Phase::Swing { step } => Some(&walking.steps()[step]),
             _ => None,
         };
-        let partial = |kind| {
-            matches!(
-                kind,
-                FootholdKind::Partial | FootholdKind::Line | FootholdKind::Point
-            )
-        };
-        let partial = landing.is_some_and(|s| partial(s.foothold_kind))
-            || (0..2).any(|side| out.in_contact[side] && partial(self.footholds[side].kind()));
-        let landing_leg = landing.map(|step| {
+        let on_partial_footholds = landing_step.is_some_and(|s| s.foothold_kind.is_partial())
+            || (0..2).any(|side| out.in_contact[side] && self.footholds[side].kind().is_partial());
+        let landing_leg = landing_step.map(|step| {
             let side = step.side.index();
             let ankle_in_sole = Point3::from(self.whole_body.ankle_in_sole(side));
             SupportLeg {
@@ -710,7 +704,7 @@ impl ControllerCore {
             .chain(landing_leg);
         let leg_cap = self
             .leg_length_max
-            .filter(|_| partial)
+            .filter(|_| on_partial_footholds)
             .and_then(|l| com_height_cap(kin.com.z, support_legs, l));
         let com_height = self.com_height.update(
             dt,

@@ -2,8 +2,9 @@
 //! (less `com_height_drop`). On a walk that steps up from there, until a foot first
 //! stands on the higher ground, it is also never higher above the lowest foot in contact
 //! than the robot stood above its feet less `com_height_reserve`, so a stance leg on the
-//! low ground is not stretched straight. It follows changes with a first-order lag, so
-//! a foot leaving or reaching higher ground does not jump it.
+//! low ground is not stretched straight, and never above the support legs' cap
+//! (`balance::leg_stretch`). It follows changes with a first-order lag, slower going up
+//! than down, so a foot leaving or reaching higher ground does not jump it.
 
 /// The walking settings it uses (`WalkingSettings::com_height_*`).
 #[derive(Clone, Copy, Debug)]

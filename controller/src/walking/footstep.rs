@@ -43,6 +43,14 @@ impl FootholdKind {
     pub fn is_hinge(self) -> bool {
         matches!(self, FootholdKind::Line | FootholdKind::Point)
     }
+
+    /// Known to be less than the full sole: a partial sole, a line or a point.
+    pub fn is_partial(self) -> bool {
+        matches!(
+            self,
+            FootholdKind::Partial | FootholdKind::Line | FootholdKind::Point
+        )
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
