@@ -11,9 +11,10 @@ use super::line_from_rocking::line_from_rocking;
 use super::line_of_rotation::LineOfRotation;
 use super::line_shift::shift_line_to_rotation;
 use super::line_watch::{shift_to_cops, LineWatchSettings};
+use super::post_fit::post_over_cops;
 use super::rotation_geometric::{GeometricDetectorSettings, GeometricRotationDetector};
 use super::rotation_velocity::{VelocityDetectorSettings, VelocityRotationDetector};
-use crate::polygon::ConvexPolygon;
+use crate::polygon::{ConvexPolygon, MAX_VERTICES};
 use crate::walking::FootholdKind;
 use nalgebra::{UnitQuaternion, Vector2, Vector3};
 
@@ -46,6 +47,15 @@ pub struct FootholdEstimatorSettings {
     pub line_end_to_sole_end: f64,
     /// Below this normal force the measured CoP is meaningless [N].
     pub min_force: f64,
+    /// CoPs measured under less normal force stay out of the conservative foothold (the
+    /// CoPs' hull) [N]: the force sensor's noise scattered the CoPs measured at 50 to 70 N
+    /// just after touchdown 1.5 cm around a 2 x 2 cm post, and the hull of them let the
+    /// CoP off its edge (the foot rolled 8°).
+    pub hull_min_force: f64,
+    /// An expected point stays its expected shape, moved the least that holds the firm
+    /// CoPs, when that is no farther than this [m]; farther, the plan was off by more
+    /// than the CoPs can say, and the foothold is their hull.
+    pub point_max_shift: f64,
     /// A line walked on unexplored follows the measured CoP across it.
     pub line_watch: LineWatchSettings,
 }
@@ -64,6 +74,8 @@ impl Default for FootholdEstimatorSettings {
             line_min_length: 0.06,
             line_end_to_sole_end: 0.04,
             min_force: 30.0,
+            hull_min_force: 200.0,
+            point_max_shift: 0.003,
             line_watch: LineWatchSettings::default(),
         }
     }
@@ -104,6 +116,8 @@ const MAX_WATCH_WINDOW: usize = 256;
 pub struct FootholdEstimator {
     settings: FootholdEstimatorSettings,
     foothold: ConvexPolygon,
+    /// This support phase's expected foothold (the full sole when nothing was expected).
+    expected: ConvexPolygon,
     full_sole: ConvexPolygon,
     kind: FootholdKind,
     grid: CopGrid,
@@ -118,6 +132,8 @@ pub struct FootholdEstimator {
     history: [Vector2<f64>; HISTORY],
     history_len: usize,
     history_head: usize,
+    /// The hull of this support phase's CoPs measured under at least `hull_min_force`.
+    firm_cops: ConvexPolygon,
     line: Option<LineFit>,
 }
 
@@ -126,6 +142,7 @@ impl FootholdEstimator {
         Self {
             settings,
             foothold: full_sole,
+            expected: full_sole,
             full_sole,
             kind: FootholdKind::Full,
             grid: CopGrid::new(settings.grid),
@@ -139,6 +156,7 @@ impl FootholdEstimator {
             history: [Vector2::zeros(); HISTORY],
             history_len: 0,
             history_head: 0,
+            firm_cops: ConvexPolygon::default(),
             line: None,
         }
     }
@@ -156,6 +174,7 @@ impl FootholdEstimator {
             _ => (self.full_sole, FootholdKind::Unknown),
         };
         self.foothold = f;
+        self.expected = f;
         self.kind = kind;
         self.grid.reset();
         self.crops = 0;
@@ -163,6 +182,7 @@ impl FootholdEstimator {
         self.velocity.reset();
         self.history_len = 0;
         self.history_head = 0;
+        self.firm_cops = ConvexPolygon::default();
         self.line = None;
         self.exploration_time = None;
         self.touchdown_time = time;
@@ -210,34 +230,19 @@ impl FootholdEstimator {
         contact_points(&self.foothold)
     }
 
-    /// The convex hull of the measured CoPs: a conservative foothold.
+    /// The convex hull of the CoPs measured under a firm load: a conservative foothold.
     pub fn cop_hull(&self) -> ConvexPolygon {
-        let n = self.history_len;
-        let start = (self.history_head + HISTORY - n) % HISTORY;
-        // Hull of the recorded samples, folded in chunks to stay allocation-free.
-        let mut hull = ConvexPolygon::default();
-        let mut buf = [Vector2::zeros(); 32];
-        let mut k = 0;
-        for i in 0..n {
-            buf[k] = self.history[(start + i) % HISTORY];
-            k += 1;
-            if k == buf.len() {
-                let m = hull.len();
-                let mut tmp = [Vector2::zeros(); 48];
-                tmp[..m].copy_from_slice(hull.vertices());
-                tmp[m..m + k].copy_from_slice(&buf[..k]);
-                hull = ConvexPolygon::hull(&tmp[..m + k]);
-                k = 0;
-            }
-        }
-        let m = hull.len();
-        let mut tmp = [Vector2::zeros(); 48];
-        tmp[..m].copy_from_slice(hull.vertices());
-        tmp[m..m + k].copy_from_slice(&buf[..k]);
-        ConvexPolygon::hull(&tmp[..m + k])
+        self.firm_cops
     }
 
-    fn record(&mut self, cop: Vector2<f64>) {
+    fn record(&mut self, cop: Vector2<f64>, fz: f64) {
+        if fz >= self.settings.hull_min_force {
+            let mut points = [Vector2::zeros(); MAX_VERTICES + 1];
+            let n = self.firm_cops.len();
+            points[..n].copy_from_slice(self.firm_cops.vertices());
+            points[n] = cop;
+            self.firm_cops = ConvexPolygon::hull(&points[..=n]);
+        }
         self.history[self.history_head] = cop;
         self.history_head = (self.history_head + 1) % HISTORY;
         self.history_len = (self.history_len + 1).min(HISTORY);
@@ -284,7 +289,7 @@ impl FootholdEstimator {
             && self.exploration.is_none()
             && time - self.touchdown_time >= self.settings.exploration.start_delay;
         if loaded && watching {
-            self.record(m.cop_sole);
+            self.record(m.cop_sole, m.fz);
             self.follow_cop_across_line();
             return update;
         }
@@ -294,7 +299,7 @@ impl FootholdEstimator {
             }
             return update;
         }
-        self.record(m.cop_sole);
+        self.record(m.cop_sole, m.fz);
 
         let by_velocity = match self.settings.detectors {
             RotationDetectors::Velocity | RotationDetectors::Both => {
@@ -414,12 +419,18 @@ impl FootholdEstimator {
     /// On an expected line, replace the foothold by the fitted line's chord of the sole,
     /// as far along it as the foothold and the CoP went;
     /// where nothing was expected, do so when the CoP history is a line. On an expected
-    /// point, the foothold is where the CoP was (its hull): the post is there, wherever
-    /// the foot landed on it.
+    /// point, the foothold is the expected post moved the least that holds the firm
+    /// CoPs, if that is a small move; else it is where the CoP was under load (its
+    /// hull): the post is there, wherever the foot landed on it.
     fn finish_exploration(&mut self) {
         if self.kind == FootholdKind::Point {
             let hull = self.cop_hull();
-            if !hull.is_empty() {
+            let near = post_over_cops(&self.expected, &hull, &self.full_sole).filter(|p| {
+                (p.centroid() - self.expected.centroid()).norm() <= self.settings.point_max_shift
+            });
+            if let Some(post) = near {
+                self.foothold = post;
+            } else if !hull.is_empty() {
                 self.foothold = hull;
             }
             return;
@@ -796,6 +807,64 @@ mod tests {
             .vertices()
             .iter()
             .all(|v| (v - post).amax() <= 0.01 + 1e-9));
+    }
+
+    /// A post 3 mm ahead of where it was expected. The first CoPs on it, lightly loaded
+    /// just after touchdown, scatter 2 cm with the sensor's noise and stay out; the
+    /// loaded ones, which reach 2 mm past the expected post's front, move it there.
+    #[test]
+    fn a_point_foothold_is_the_expected_post_moved_onto_the_firm_cops() {
+        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
+        let square = |cx: f64, half: f64| {
+            ConvexPolygon::hull(&[
+                Vector2::new(cx - half, -half),
+                Vector2::new(cx + half, -half),
+                Vector2::new(cx + half, half),
+                Vector2::new(cx - half, half),
+            ])
+        };
+        est.touchdown(0.0, Some((&square(0.0, 0.01), FootholdKind::Point)), true);
+        let (dt, mut t) = (1e-3, 0.0);
+        let mut cop_desired: Vector2<f64> = Vector2::zeros();
+        let mut k = 0u32;
+        while t < 12.0 && est.phase(t) != ExplorationPhase::Done {
+            t += dt;
+            k += 1;
+            // 60 N for the first 0.25 s; then 800 N and the CoP 2 mm ahead of where
+            // asked, within the real post (at x = 3 mm) less 1 mm
+            let light = t < 0.25;
+            let cop = if light {
+                let a = f64::from(k) * 2.4;
+                Vector2::new(0.02 * a.cos(), 0.02 * a.sin())
+            } else {
+                Vector2::new(
+                    (cop_desired.x + 0.002).clamp(-0.006, 0.012),
+                    cop_desired.y.clamp(-0.009, 0.009),
+                )
+            };
+            let m = FootMeasurement {
+                cop_sole: cop,
+                fz: if light { 60.0 } else { 800.0 },
+                omega_world: Vector3::zeros(),
+                sole_orientation: UnitQuaternion::identity(),
+                ground_normal_world: Vector3::z(),
+            };
+            if let Some(c) = est.update(t, dt, &m, &cop_desired).cop_desired {
+                cop_desired = c;
+            }
+        }
+        assert_eq!(est.phase(t), ExplorationPhase::Done);
+        let f = est.foothold();
+        let moved = square(0.002, 0.01);
+        assert_eq!(f.len(), 4, "{f:?}");
+        for v in f.vertices() {
+            let nearest = moved
+                .vertices()
+                .iter()
+                .map(|m| (m - v).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(nearest < 1e-9, "{f:?}");
+        }
     }
 
     #[test]
