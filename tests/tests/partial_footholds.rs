@@ -9,6 +9,7 @@
 use anyhow::{ensure, Context, Result};
 use foothold_tests::session::Session;
 use lcmtypes::foothold::{controller_status_t, foot_status_t, foothold_t};
+use scenario::polygon::{area, convex_hull};
 
 /// Centroid and unit principal direction of some points, and their spread across it.
 fn principal_line(p: &[[f64; 2]]) -> Option<([f64; 2], [f64; 2], f64)> {
@@ -46,6 +47,9 @@ struct Landing {
     yaw: f64,
     /// The true contact polygon (sole frame).
     contact: Vec<[f64; 2]>,
+    /// The hull of the true contact over the stance, loaded over 150 N (sole frame):
+    /// Bullet's contact manifold may hold 3 of a post's 4 corners at a time.
+    support: Vec<[f64; 2]>,
 }
 
 impl Landing {
@@ -403,16 +407,18 @@ fn distance_to_segment(p: [f64; 2], line: &[[f64; 2]]) -> f64 {
 /// Must-show (c): `point`, the left foot on 2 x 2 cm posts, the right on a flat strip:
 /// the planner's plan to the goal alternates posts and full footholds. Judged over the
 /// post section: three landings on posts (SIM_TRUTH's contact) with a full-foothold step
-/// between each and one after the third (six steps), without a fall; the rest of the
-/// walk to the goal, on the end platform, is the benchmark's `point` row (41 and 45 of
-/// 50). Since a bounce off a post is caught and lunging leaves a swing onto a post alone
-/// the section is walked far more often, but not always: 6 of 6 runs of this test two at
-/// a time and 5 of 6 full-suite runs; 46 of 50 benchmark runs got through it. With the
-/// CoM lowered for stretched legs (session 16) 36 of 38 runs passed two at a time; the two
-/// falls came after 7 landings, near 11.7 s.
+/// between each and one after the third (six steps), without a fall, each post explored
+/// within 1.5 s and its foothold's area within 2 cm² of the true contact's (the hull of
+/// it over the stance); the rest of the walk to the goal, on the end platform, is the
+/// benchmark's `point` row. Not yet reliable enough for CI: in session 16, 36 of 38 runs
+/// two at a time passed; in session 17, on the same machine, 10 of 12 with that
+/// controller and 30 of 38 with the post's foothold kept at its expected size (most
+/// falls came at about 12.2 s, after a swing between posts drifted 3 cm sideways and
+/// landed on the post's edge).
 #[test]
-#[ignore = "issue 7 (c) is not reliable enough for CI yet: 36 of 38 runs passed in session \
-            16 (the walk to the goal 6/6 and 15/16 in the benchmark); run it with --ignored"]
+#[ignore = "issue 7 (c) is not reliable enough for CI yet: 30 of 38 runs walked through \
+            the posts in session 17 (the benchmark's walk to the goal 8 of 8); run it with \
+            --ignored"]
 fn walks_on_two_centimetre_posts_alternating_with_full_footholds() -> Result<()> {
     let (mut s, _, plan) = walk_to_the_goal("point")?;
     let planned_points = plan["plan"]["steps"]
@@ -464,10 +470,29 @@ fn walks_on_two_centimetre_posts_alternating_with_full_footholds() -> Result<()>
     let report = exploration_report(&statuses, &landings);
     eprintln!(
         "{on_posts} steps on posts, {between} between them; {} explorations, {:.2} s each at \
-         most; CMP at most {:.1} cm from the CoP",
+         most; {} on posts, their area within {:.2} cm2 of the true contact's; CMP at most \
+         {:.1} cm from the CoP",
         report.explored,
         report.max_time,
+        report.points_on_posts,
+        report.max_point_area_error * 1e4,
         report.cmp_cop_max * 1e2
+    );
+    // the issue's goals: exploration within 1.5 s, the foothold's area within 2 cm²
+    ensure!(
+        report.points_on_posts >= 3,
+        "only {} posts explored",
+        report.points_on_posts
+    );
+    ensure!(
+        report.max_time <= 1.5,
+        "exploration took {:.2} s",
+        report.max_time
+    );
+    ensure!(
+        report.max_point_area_error <= 2e-4,
+        "a post's foothold area {:.2} cm2 off the true contact's",
+        report.max_point_area_error * 1e4
     );
     Ok(())
 }
@@ -620,7 +645,17 @@ fn walk_to_the_end(
                                 &foothold_tests::session::pose_from_msg(p),
                             ),
                             contact: f.vertices[..f.num_vertices as usize].to_vec(),
+                            support: Vec::new(),
                         });
+                    }
+                }
+                if f.normal_force > 150.0 {
+                    if let Some(l) = landings.iter_mut().rev().find(|l| l.foot == foot) {
+                        if !moved(l) {
+                            l.support
+                                .extend_from_slice(&f.vertices[..f.num_vertices as usize]);
+                            l.support = convex_hull(&l.support);
+                        }
                     }
                 }
             }
@@ -663,6 +698,10 @@ struct ExplorationReport {
     max_time: f64,
     max_offset: f64,
     max_angle: f64,
+    /// Explorations that ended on a point where the foot had landed on a post, and the
+    /// largest difference between the detected area and the true contact's [m²].
+    points_on_posts: usize,
+    max_point_area_error: f64,
     cop_rms: f64,
     cmp_cop_max: f64,
 }
@@ -696,6 +735,8 @@ fn exploration_report(statuses: &[controller_status_t], landings: &[Landing]) ->
         max_time: 0.0,
         max_offset: 0.0,
         max_angle: 0.0,
+        points_on_posts: 0,
+        max_point_area_error: 0.0,
         cop_rms: 0.0,
         cmp_cop_max: 0.0,
     };
@@ -722,6 +763,17 @@ fn exploration_report(statuses: &[controller_status_t], landings: &[Landing]) ->
                 // the landing of this foot just before the end of the exploration
                 let truth = landings.iter().rfind(|l| l.foot == foot && l.time <= t);
                 let detected = &f.current_foothold;
+                if let (Some(l), true) = (truth, detected.kind == foothold_t::KIND_POINT) {
+                    if l.on_a_post() {
+                        let hull_area = |p: &[[f64; 2]]| area(&convex_hull(p));
+                        let error =
+                            (hull_area(&detected.vertices[..detected.num_vertices as usize])
+                                - area(&l.support))
+                            .abs();
+                        r.points_on_posts += 1;
+                        r.max_point_area_error = r.max_point_area_error.max(error);
+                    }
+                }
                 if let (Some(l), true) = (truth, detected.kind == foothold_t::KIND_LINE) {
                     if l.on_an_edge() {
                         r.lines_on_edges += 1;
