@@ -178,6 +178,29 @@ fn nearest_truth(truth: &[sim_truth_t], utime: i64) -> Option<&sim_truth_t> {
         .min_by_key(|m| (m.utime - utime).abs())
 }
 
+/// Below this normal force a foot's true contact is not its support [N].
+const LOADED: f64 = 150.0;
+
+/// The true contact of foot `side` over `from..=to` (sole frame): the hull of every
+/// contact vertex while the foot carried at least `LOADED`, since Bullet's manifold may
+/// hold 3 of a post's 4 corners at a time; the contact nearest `to` when it never did.
+fn true_contact(truth: &[sim_truth_t], side: usize, from: i64, to: i64) -> Vec<[f64; 2]> {
+    let loaded: Vec<(f64, f64)> = truth
+        .iter()
+        .filter(|m| m.utime >= from && m.utime <= to && m.feet[side].normal_force >= LOADED)
+        .flat_map(|m| m.feet[side].vertices.iter().map(|v| (v[0], v[1])))
+        .collect();
+    if loaded.is_empty() {
+        return nearest_truth(truth, to)
+            .map(|t| t.feet[side].vertices.clone())
+            .unwrap_or_default();
+    }
+    convex_hull(loaded)
+        .into_iter()
+        .map(|(x, y)| [x, y])
+        .collect()
+}
+
 /// Steps whose swing finished: step k counts once a sample in swing on k is
 /// followed by one on another step index (the controller sets -1 when the
 /// plan is done). A step the robot falls out of does not count.
@@ -266,13 +289,16 @@ pub fn summarize(s: &LogSeries, scenario: &str, goal: Option<[f64; 3]>) -> RunSu
                   t_start: i64,
                   step: i32,
                   finished: bool| {
-        let truth = nearest_truth(&s.truth, utime)
-            .map(|t| t.feet[side].vertices.clone())
-            .unwrap_or_default();
+        let truth = true_contact(&s.truth, side, t_start, utime);
         let (detected_area_cm2, true_area_cm2, outside, excess) =
             compare(&f.current_foothold.vertices, &truth);
+        // a line against the contact at the end: a foot that rolled about its edge on
+        // the way touched the block's face too
         let line = (f.current_foothold.kind == foothold_t::KIND_LINE)
-            .then(|| line_error(&f.current_foothold.vertices, &truth))
+            .then(|| {
+                let now = nearest_truth(&s.truth, utime)?;
+                line_error(&f.current_foothold.vertices, &now.feet[side].vertices)
+            })
             .flatten();
         out.explorations.push(Exploration {
             foot: if side == 0 { "left" } else { "right" },
@@ -451,6 +477,40 @@ pub fn text(s: &RunSummary) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Bullet's manifold on a post holds 3 of its 4 corners at a time, which 3 changing:
+    /// the true contact is their hull while loaded, and a light touch elsewhere is not.
+    #[test]
+    fn the_true_contact_is_the_loaded_contact_over_the_window() {
+        let corners = [[-0.01, -0.01], [0.01, -0.01], [0.01, 0.01], [-0.01, 0.01]];
+        let truth: Vec<sim_truth_t> = (0..8)
+            .map(|k: usize| {
+                let mut t = sim_truth_t {
+                    utime: k as i64 * 1000,
+                    ..Default::default()
+                };
+                let f = &mut t.feet[0];
+                f.normal_force = if k == 0 { 40.0 } else { 900.0 };
+                f.vertices = if k == 0 {
+                    vec![[0.05, 0.05], [0.06, 0.05], [0.05, 0.06]]
+                } else {
+                    (0..4)
+                        .filter(|i| i % 4 != k % 4)
+                        .map(|i| corners[i])
+                        .collect()
+                };
+                f.num_vertices = f.vertices.len() as i32;
+                t
+            })
+            .collect();
+        let hull = true_contact(&truth, 0, 0, 7000);
+        let area = polygon_area(&polygon(&hull)).abs();
+        assert!((area - 4e-4).abs() < 1e-12, "{hull:?}");
+        // one loaded sample alone is its own 3 corners
+        assert_eq!(true_contact(&truth, 0, 1000, 1000).len(), 3);
+        // never loaded: the contact nearest the end
+        assert_eq!(true_contact(&truth, 0, 0, 0), truth[0].feet[0].vertices);
+    }
 
     #[test]
     fn line_error_is_the_offset_and_angle_of_the_true_segment() {
