@@ -49,8 +49,9 @@ pub struct FootholdEstimatorSettings {
     pub min_force: f64,
     /// CoPs measured under less normal force stay out of the conservative foothold (the
     /// CoPs' hull) [N]: the force sensor's noise scattered the CoPs measured at 50 to 70 N
-    /// just after touchdown 1.5 cm around a 2 x 2 cm post, and the hull of them let the
-    /// CoP off its edge (the foot rolled 8°).
+    /// just after touchdown 1.5 cm around a 2 x 2 cm post; in a trial that pushed the CoP
+    /// to the foothold's corners, the hull of them let it off the post (the foot rolled
+    /// 8°).
     pub hull_min_force: f64,
     /// An expected point stays its expected shape, moved the least that holds the firm
     /// CoPs, when that is no farther than this [m]; farther, the plan was off by more
