@@ -412,11 +412,12 @@ fn distance_to_segment(p: [f64; 2], line: &[[f64; 2]]) -> f64 {
 /// it over the stance); the rest of the walk to the goal, on the end platform, is the
 /// benchmark's `point` row. Not yet reliable enough for CI: in session 16, 36 of 38 runs
 /// two at a time passed; in session 17, on the same machine, 10 of 12 with that
-/// controller and 30 of 38 with the post's foothold kept at its expected size (most
-/// falls came at about 12.2 s, after a swing between posts drifted 3 cm sideways and
-/// landed on the post's edge).
+/// controller and 63 of 74 with the post's foothold kept at its expected size. The falls
+/// traced follow one swing: the trailing leg leaves the first post with its knee locked
+/// straight, lifts the foot 3.5 cm instead of 9, and the foot lands 5 cm short, tipped
+/// onto the second post's edge.
 #[test]
-#[ignore = "issue 7 (c) is not reliable enough for CI yet: 30 of 38 runs walked through \
+#[ignore = "issue 7 (c) is not reliable enough for CI yet: 63 of 74 runs walked through \
             the posts in session 17 (the benchmark's walk to the goal 8 of 8); run it with \
             --ignored"]
 fn walks_on_two_centimetre_posts_alternating_with_full_footholds() -> Result<()> {

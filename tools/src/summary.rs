@@ -185,9 +185,11 @@ const LOADED: f64 = 150.0;
 /// contact vertex while the foot carried at least `LOADED`, since Bullet's manifold may
 /// hold 3 of a post's 4 corners at a time; the contact nearest `to` when it never did.
 fn true_contact(truth: &[sim_truth_t], side: usize, from: i64, to: i64) -> Vec<[f64; 2]> {
-    let loaded: Vec<(f64, f64)> = truth
+    // the series is in time order, as `nearest_truth` has it
+    let window = &truth[truth.partition_point(|m| m.utime < from)..];
+    let loaded: Vec<(f64, f64)> = window[..window.partition_point(|m| m.utime <= to)]
         .iter()
-        .filter(|m| m.utime >= from && m.utime <= to && m.feet[side].normal_force >= LOADED)
+        .filter(|m| m.feet[side].normal_force >= LOADED)
         .flat_map(|m| m.feet[side].vertices.iter().map(|v| (v[0], v[1])))
         .collect();
     if loaded.is_empty() {
