@@ -723,6 +723,9 @@ impl ControllerCore {
             contact_points_sole: contact_points,
             cop_desired_sole: cop_desired,
             foot_flat,
+            on_point: (0..2).any(|side| {
+                out.in_contact[side] && self.footholds[side].kind() == FootholdKind::Point
+            }),
             swing: out.swing,
             swing_lands_on_hinge: match out.phase {
                 Phase::Swing { step } => walking.steps()[step].foothold_kind.is_hinge(),

@@ -40,10 +40,17 @@ pub struct WholeBodyGains {
     pub swing_kd_angular: f64,
     /// Damping of a support foot's residual motion [1/s].
     pub support_kd: f64,
-    /// On a line or point stance, the pelvis and chest roll and pitch weights are scaled
-    /// by this: the upper body then supplies the angular momentum the CoP cannot, instead
-    /// of the swing leg (which trailed its trajectory and caught the next block).
-    pub poor_stance_torso_weight_scale: f64,
+    /// On a line or point stance, the pelvis's and the chest's roll and pitch weights are
+    /// scaled by these: the upper body then supplies the angular momentum the CoP cannot,
+    /// instead of the swing leg (which trailed its trajectory and caught the next block).
+    pub poor_stance_pelvis_weight_scale: f64,
+    pub poor_stance_chest_weight_scale: f64,
+    /// The pelvis's scale instead while a foot in contact stands on a point. At 0.1 the
+    /// pelvis tipped 28° back and sideways in every swing off a post (the swing leg's
+    /// angular momentum, with no ankle moment to take it), which pulled the stance knee
+    /// to its 0 rad limit; the next swing then left with that knee locked (`point`, the
+    /// (c) test's falls). The chest, at its scale, still turns for the upper body.
+    pub point_stance_pelvis_weight_scale: f64,
     /// Foot flat (DESIGN §4 step 7): orientation PD of a support foot on a line or
     /// point, which is a hinge the contact forces cannot hold.
     pub foot_flat_kp: f64,
@@ -78,7 +85,9 @@ impl Default for WholeBodyGains {
             swing_kp_angular: 100.0,
             swing_kd_angular: 20.0,
             support_kd: 10.0,
-            poor_stance_torso_weight_scale: 0.1,
+            poor_stance_pelvis_weight_scale: 0.1,
+            poor_stance_chest_weight_scale: 0.1,
+            point_stance_pelvis_weight_scale: 1.0,
             foot_flat_kp: 200.0,
             foot_flat_kd: 28.0,
             foot_flat_weight: 50.0,
@@ -147,6 +156,9 @@ pub struct WholeBodyDesired {
     /// Orientation a support foot is held at (foot flat), when its foothold cannot hold it;
     /// any such foot also lets the torso roll and pitch more.
     pub foot_flat: [Option<UnitQuaternion<f64>>; 2],
+    /// A foot in contact stands on a point: the pelvis keeps more of its roll and pitch
+    /// weight (`WholeBodyGains::point_stance_pelvis_weight_scale`).
+    pub on_point: bool,
     pub swing: Option<(Side, SwingSample)>,
     /// The swing lands on a point or a line, where a centimetre decides the foothold:
     /// while lunging its weight goes up with the momentum weight, so the lunge does not
@@ -423,13 +435,14 @@ impl WholeBodyController {
         Ok(k)
     }
 
-    /// The pelvis (`jac` 2) or chest (`jac` 3) held upright at heading `yaw`.
+    /// The pelvis (`jac` 2) or chest (`jac` 3) held upright at heading `yaw`, its roll and
+    /// pitch weights scaled by `roll_pitch_scale`.
     fn orientation_task(
         &mut self,
         task: usize,
         jac: usize,
         yaw: f64,
-        poor_stance: bool,
+        roll_pitch_scale: f64,
         state: &RobotState,
     ) {
         let g = &self.gains;
@@ -451,8 +464,8 @@ impl WholeBodyController {
         let t = &mut self.input.tasks[task];
         t.active = true;
         for row in 0..3 {
-            t.weight[row] = if poor_stance && row < 2 {
-                nominal[row] * self.gains.poor_stance_torso_weight_scale
+            t.weight[row] = if row < 2 {
+                nominal[row] * roll_pitch_scale
             } else {
                 nominal[row]
             };
@@ -570,9 +583,22 @@ impl WholeBodyController {
         for side in 0..2 {
             self.foot_task(side, desired, state);
         }
-        let poor = desired.foot_flat.iter().any(Option::is_some);
-        self.orientation_task(TASK_PELVIS, 2, desired.yaw, poor, state);
-        self.orientation_task(TASK_CHEST, 3, desired.yaw, poor, state);
+        let g = &self.gains;
+        let (pelvis_scale, chest_scale) = if desired.foot_flat.iter().all(Option::is_none) {
+            (1.0, 1.0)
+        } else if desired.on_point {
+            (
+                g.point_stance_pelvis_weight_scale,
+                g.poor_stance_chest_weight_scale,
+            )
+        } else {
+            (
+                g.poor_stance_pelvis_weight_scale,
+                g.poor_stance_chest_weight_scale,
+            )
+        };
+        self.orientation_task(TASK_PELVIS, 2, desired.yaw, pelvis_scale, state);
+        self.orientation_task(TASK_CHEST, 3, desired.yaw, chest_scale, state);
         // Posture of the arms and neck.
         let w_posture = self.qp.settings().posture_weight;
         for j in 0..NUM_JOINTS {
@@ -778,6 +804,7 @@ mod tests {
             contact_points_sole: [line, sole],
             cop_desired_sole: [None; 2],
             foot_flat: [foot_flat.then_some(level), None],
+            on_point: false,
             swing: None,
             swing_lands_on_hinge: false,
             momentum_rate_xy: Vector2::zeros(),
@@ -834,6 +861,7 @@ mod tests {
             contact_points_sole: [line, line],
             cop_desired_sole: [None; 2],
             foot_flat: [None, Some(kin.sole_pose[1].rotation)],
+            on_point: false,
             swing: None,
             swing_lands_on_hinge: false,
             momentum_rate_xy: Vector2::new(0.0, 150.0),
@@ -897,6 +925,7 @@ mod tests {
             contact_points_sole: [sole, sole],
             cop_desired_sole: [None; 2],
             foot_flat: [None, None],
+            on_point: false,
             swing: Some((Side::Left, target)),
             swing_lands_on_hinge: true,
             momentum_rate_xy: Vector2::new(-400.0, 0.0),
