@@ -8,6 +8,7 @@
 
 use anyhow::{ensure, Context, Result};
 use foothold_tests::session::Session;
+use lcmtypes::bot_core;
 use lcmtypes::foothold::{controller_status_t, foot_status_t, foothold_t};
 use scenario::polygon::{area, convex_hull};
 
@@ -409,17 +410,14 @@ fn distance_to_segment(p: [f64; 2], line: &[[f64; 2]]) -> f64 {
 /// post section: three landings on posts (SIM_TRUTH's contact) with a full-foothold step
 /// between each and one after the third (six steps), without a fall, each post explored
 /// within 1.5 s and its foothold's area within 2 cm² of the true contact's (the hull of
-/// it over the stance); the rest of the walk to the goal, on the end platform, is the
-/// benchmark's `point` row. Not yet reliable enough for CI: in session 16, 36 of 38 runs
-/// two at a time passed; in session 17, on the same machine, 10 of 12 with that
-/// controller and 63 of 74 with the post's foothold kept at its expected size. The falls
-/// traced follow one swing: the trailing leg leaves the first post with its knee locked
-/// straight, lifts the foot 3.5 cm instead of 9, and the foot lands 5 cm short, tipped
-/// onto the second post's edge.
+/// it over the stance), and the pelvis never tipped more than 25° from upright; the rest
+/// of the walk to the goal, on the end platform, is the benchmark's `point` row. Until
+/// session 18 the pelvis tipped about 40° in every swing off a post (its roll and pitch
+/// weights were a tenth on a point stance, as on a line), which pulled the stance knee
+/// to its 0 rad limit; in about one run in eight the next swing left with that knee
+/// locked and the foot caught the second post's edge (63 of 74 runs passed in session
+/// 17). With the pelvis's weight kept on a point stance it tips about 20°.
 #[test]
-#[ignore = "issue 7 (c) is not reliable enough for CI yet: 63 of 74 runs walked through \
-            the posts in session 17 (the benchmark's walk to the goal 8 of 8); run it with \
-            --ignored"]
 fn walks_on_two_centimetre_posts_alternating_with_full_footholds() -> Result<()> {
     let (mut s, _, plan) = walk_to_the_goal("point")?;
     let planned_points = plan["plan"]["steps"]
@@ -437,7 +435,13 @@ fn walks_on_two_centimetre_posts_alternating_with_full_footholds() -> Result<()>
         let posts = posts_landed_on(l);
         posts.len() >= 3 && l.iter().any(|r| r.foot == 1 && r.time > posts[2].time)
     };
-    let (landings, statuses) = walk_to_the_end(&mut s, 70.0, through_the_posts, |_| Ok(()))?;
+    let mut max_pelvis_tilt = 0.0f64;
+    let (landings, statuses) = walk_to_the_end(&mut s, 70.0, through_the_posts, |s| {
+        if let Some(truth) = &s.truth {
+            max_pelvis_tilt = max_pelvis_tilt.max(tilt_from_upright(&truth.pelvis_pose));
+        }
+        Ok(())
+    })?;
     for l in &landings {
         eprintln!(
             "{:.2} s {} foot at ({:.2}, {:.2}): contact {:?}, on a post: {}",
@@ -495,7 +499,22 @@ fn walks_on_two_centimetre_posts_alternating_with_full_footholds() -> Result<()>
         "a post's foothold area {:.2} cm2 off the true contact's",
         report.max_point_area_error * 1e4
     );
+    eprintln!(
+        "pelvis at most {:.1}° from upright",
+        max_pelvis_tilt.to_degrees()
+    );
+    ensure!(
+        max_pelvis_tilt <= 25f64.to_radians(),
+        "the pelvis tipped {:.1}° from upright",
+        max_pelvis_tilt.to_degrees()
+    );
     Ok(())
+}
+
+/// Angle between a frame's z axis and the world's [rad].
+fn tilt_from_upright(pose: &bot_core::position_3d_t) -> f64 {
+    let up = nalgebra::Vector3::z();
+    (foothold_tests::session::pose_from_msg(pose).rotation * up).angle(&up)
 }
 
 /// The left foot's landings on posts, a re-step onto the same post (within 10 cm)
