@@ -197,6 +197,8 @@ pub struct WholeBodyOutput {
     /// The swing foot's linear acceleration the QP chose (world), against what its
     /// task asked for: how much of the swing the balance objectives took.
     pub swing_acceleration: Option<(Vector3<f64>, Vector3<f64>)>,
+    /// The pelvis's angular acceleration the QP chose, pelvis frame [rad/s²].
+    pub pelvis_angular_acceleration: Vector3<f64>,
     pub qp_iterations: u32,
     pub qp_solve_us: f64,
     /// The reduced solve path failed and the full problem solved this tick.
@@ -336,6 +338,7 @@ impl WholeBodyController {
                 normal_force_qp: [0.0; 2],
                 cmp_qp: Vector2::zeros(),
                 swing_acceleration: None,
+                pelvis_angular_acceleration: Vector3::zeros(),
                 qp_iterations: 0,
                 qp_solve_us: 0.0,
                 qp_full_problem: false,
@@ -679,6 +682,7 @@ impl WholeBodyController {
         )?;
         let out = &mut self.output;
         out.base_residual = self.tau.rows(0, 6).norm();
+        out.pelvis_angular_acceleration = sol.qp.vdot.fixed_rows::<3>(3).into_owned();
         let leak = self.gains.velocity_integration_leak;
         out.saturated = 0;
         for j in 0..NUM_JOINTS {
@@ -941,6 +945,66 @@ mod tests {
             asked.x, chosen.x
         );
         asked.x - chosen.x
+    }
+
+    /// Atlas in single support on a 2 x 2 cm post under its right sole (held flat), the
+    /// left foot swinging hard towards a spot 20 cm ahead; returns the roll and pitch
+    /// acceleration the QP gives the pelvis [rad/s²].
+    fn pelvis_tilt_acceleration_on_a_post(on_point: bool) -> f64 {
+        let mut state = standing_state();
+        state.q[7 + joint("l_leg_hpy")] = -0.35;
+        state.q[7 + joint("l_leg_kny")] = 0.7;
+        state.q[7 + joint("l_leg_aky")] = -0.35;
+        state.feet[1] = FootForce {
+            fz: 1800.0,
+            cop_sole: Some(Vector2::zeros()),
+        };
+        let mut wb =
+            WholeBodyController::new(WholeBodyGains::default(), WbcSettings::default()).unwrap();
+        let kin = wb.update_kinematics(&state).unwrap();
+        let left = kin.sole_pose[0];
+        let post = crate::foothold::contact_points::contact_points(&ConvexPolygon::hull(&[
+            Vector2::new(0.01, 0.01),
+            Vector2::new(-0.01, 0.01),
+            Vector2::new(-0.01, -0.01),
+            Vector2::new(0.01, -0.01),
+        ]));
+        let target = SwingSample {
+            position: left.translation.vector + Vector3::new(0.2, 0.0, 0.0),
+            velocity: Vector3::zeros(),
+            acceleration: Vector3::zeros(),
+            orientation: left.rotation,
+            angular_velocity: Vector3::zeros(),
+            angular_acceleration: Vector3::zeros(),
+        };
+        let desired = WholeBodyDesired {
+            in_contact: [false, true],
+            contact_points_sole: [post, post],
+            cop_desired_sole: [None; 2],
+            foot_flat: [None, Some(kin.sole_pose[1].rotation)],
+            on_point,
+            swing: Some((Side::Left, target)),
+            swing_lands_on_hinge: true,
+            momentum_rate_xy: Vector2::zeros(),
+            momentum_weight: MomentumWeight::Normal,
+            com_height: kin.com.z,
+            yaw: 0.0,
+            ankle_torque_limits: [None; 2],
+        };
+        let out = wb.solve(&state, &desired).unwrap();
+        out.pelvis_angular_acceleration.xy().norm()
+    }
+
+    /// A post takes no moment, so the swing leg's angular momentum comes back from the
+    /// body: with the pelvis's weight kept on a point stance the pelvis takes less of it
+    /// (at a tenth it tipped 40° in every swing off a post and locked the stance knee).
+    #[test]
+    fn on_a_post_the_pelvis_tips_less_than_on_a_line_stance_weight() {
+        let kept = pelvis_tilt_acceleration_on_a_post(true);
+        let scaled = pelvis_tilt_acceleration_on_a_post(false);
+        eprintln!("pelvis roll and pitch acceleration {kept:.1} rad/s^2 kept, {scaled:.1} scaled");
+        assert!(scaled > 1.0, "the swing barely tips the pelvis: {scaled}");
+        assert!(kept < 0.5 * scaled, "kept {kept}, scaled {scaled}");
     }
 
     /// Lunging raises the swing foot's weight with the momentum weight, so the lunge
