@@ -898,32 +898,41 @@ mod tests {
         }
     }
 
-    /// Atlas in single support on its right foot, the left swinging towards a spot 3 cm
-    /// ahead of it, while lunging asks for a hard backward momentum rate; returns how far
-    /// the QP's swing-foot acceleration falls short of the task's, forward [m/s²].
-    fn swing_shortfall_while_lunging(settings: WbcSettings) -> f64 {
+    /// Atlas standing on its right foot with `fz` on it, the left lifted 5 cm.
+    fn right_single_support(fz: f64) -> RobotState {
         let mut state = standing_state();
-        // the left foot lifted 5 cm
         state.q[7 + joint("l_leg_hpy")] = -0.35;
         state.q[7 + joint("l_leg_kny")] = 0.7;
         state.q[7 + joint("l_leg_aky")] = -0.35;
         state.feet[1] = FootForce {
-            fz: 1500.0,
+            fz,
             cop_sole: Some(Vector2::zeros()),
         };
-        let mut wb = WholeBodyController::new(WholeBodyGains::default(), settings).unwrap();
-        let kin = wb.update_kinematics(&state).unwrap();
-        let left = kin.sole_pose[0];
-        let sole = [[0.13, 0.06], [-0.09, 0.06], [-0.09, -0.06], [0.13, -0.06]]
-            .map(|[x, y]| Vector2::new(x, y));
-        let target = SwingSample {
-            position: left.translation.vector + Vector3::new(0.03, 0.0, 0.0),
+        state
+    }
+
+    /// A swing target `ahead` m in front of the sole at `from`, at rest there.
+    fn swing_target_ahead(from: &Isometry3<f64>, ahead: f64) -> SwingSample {
+        SwingSample {
+            position: from.translation.vector + Vector3::new(ahead, 0.0, 0.0),
             velocity: Vector3::zeros(),
             acceleration: Vector3::zeros(),
-            orientation: left.rotation,
+            orientation: from.rotation,
             angular_velocity: Vector3::zeros(),
             angular_acceleration: Vector3::zeros(),
-        };
+        }
+    }
+
+    /// Atlas in single support on its right foot, the left swinging towards a spot 3 cm
+    /// ahead of it, while lunging asks for a hard backward momentum rate; returns how far
+    /// the QP's swing-foot acceleration falls short of the task's, forward [m/s²].
+    fn swing_shortfall_while_lunging(settings: WbcSettings) -> f64 {
+        let state = right_single_support(1500.0);
+        let mut wb = WholeBodyController::new(WholeBodyGains::default(), settings).unwrap();
+        let kin = wb.update_kinematics(&state).unwrap();
+        let sole = [[0.13, 0.06], [-0.09, 0.06], [-0.09, -0.06], [0.13, -0.06]]
+            .map(|[x, y]| Vector2::new(x, y));
+        let target = swing_target_ahead(&kin.sole_pose[0], 0.03);
         let desired = WholeBodyDesired {
             in_contact: [false, true],
             contact_points_sole: [sole, sole],
@@ -951,32 +960,17 @@ mod tests {
     /// left foot swinging hard towards a spot 20 cm ahead; returns the roll and pitch
     /// acceleration the QP gives the pelvis [rad/s²].
     fn pelvis_tilt_acceleration_on_a_post(on_point: bool) -> f64 {
-        let mut state = standing_state();
-        state.q[7 + joint("l_leg_hpy")] = -0.35;
-        state.q[7 + joint("l_leg_kny")] = 0.7;
-        state.q[7 + joint("l_leg_aky")] = -0.35;
-        state.feet[1] = FootForce {
-            fz: 1800.0,
-            cop_sole: Some(Vector2::zeros()),
-        };
+        let state = right_single_support(1800.0);
         let mut wb =
             WholeBodyController::new(WholeBodyGains::default(), WbcSettings::default()).unwrap();
         let kin = wb.update_kinematics(&state).unwrap();
-        let left = kin.sole_pose[0];
         let post = crate::foothold::contact_points::contact_points(&ConvexPolygon::hull(&[
             Vector2::new(0.01, 0.01),
             Vector2::new(-0.01, 0.01),
             Vector2::new(-0.01, -0.01),
             Vector2::new(0.01, -0.01),
         ]));
-        let target = SwingSample {
-            position: left.translation.vector + Vector3::new(0.2, 0.0, 0.0),
-            velocity: Vector3::zeros(),
-            acceleration: Vector3::zeros(),
-            orientation: left.rotation,
-            angular_velocity: Vector3::zeros(),
-            angular_acceleration: Vector3::zeros(),
-        };
+        let target = swing_target_ahead(&kin.sole_pose[0], 0.2);
         let desired = WholeBodyDesired {
             in_contact: [false, true],
             contact_points_sole: [post, post],
