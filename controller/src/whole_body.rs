@@ -964,12 +964,9 @@ mod tests {
         let mut wb =
             WholeBodyController::new(WholeBodyGains::default(), WbcSettings::default()).unwrap();
         let kin = wb.update_kinematics(&state).unwrap();
-        let post = crate::foothold::contact_points::contact_points(&ConvexPolygon::hull(&[
-            Vector2::new(0.01, 0.01),
-            Vector2::new(-0.01, 0.01),
-            Vector2::new(-0.01, -0.01),
-            Vector2::new(0.01, -0.01),
-        ]));
+        let post = crate::foothold::contact_points::contact_points(&crate::foothold::test_square(
+            0.0, 0.0, 0.01,
+        ));
         let target = swing_target_ahead(&kin.sole_pose[0], 0.2);
         let desired = WholeBodyDesired {
             in_contact: [false, true],

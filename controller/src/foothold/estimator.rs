@@ -816,14 +816,7 @@ mod tests {
     #[test]
     fn a_point_foothold_is_the_expected_post_moved_onto_the_firm_cops() {
         let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
-        let square = |cx: f64, half: f64| {
-            ConvexPolygon::hull(&[
-                Vector2::new(cx - half, -half),
-                Vector2::new(cx + half, -half),
-                Vector2::new(cx + half, half),
-                Vector2::new(cx - half, half),
-            ])
-        };
+        let square = |cx: f64, half: f64| crate::foothold::test_square(cx, 0.0, half);
         est.touchdown(0.0, Some((&square(0.0, 0.01), FootholdKind::Point)), true);
         let (dt, mut t) = (1e-3, 0.0);
         let mut cop_desired: Vector2<f64> = Vector2::zeros();

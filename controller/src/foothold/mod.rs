@@ -30,3 +30,16 @@ pub(crate) fn test_sole() -> crate::polygon::ConvexPolygon {
         Vector2::new(0.1725, -0.0669),
     ])
 }
+
+/// An axis-aligned square of half side `half` centred on (`cx`, `cy`): a post in the
+/// tests.
+#[cfg(test)]
+pub(crate) fn test_square(cx: f64, cy: f64, half: f64) -> crate::polygon::ConvexPolygon {
+    use nalgebra::Vector2;
+    crate::polygon::ConvexPolygon::hull(&[
+        Vector2::new(cx - half, cy - half),
+        Vector2::new(cx + half, cy - half),
+        Vector2::new(cx + half, cy + half),
+        Vector2::new(cx - half, cy + half),
+    ])
+}

@@ -82,16 +82,7 @@ pub fn post_over_cops(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::foothold::test_sole;
-
-    fn square(cx: f64, cy: f64, half: f64) -> ConvexPolygon {
-        ConvexPolygon::hull(&[
-            Vector2::new(cx - half, cy - half),
-            Vector2::new(cx + half, cy - half),
-            Vector2::new(cx + half, cy + half),
-            Vector2::new(cx - half, cy + half),
-        ])
-    }
+    use crate::foothold::{test_sole, test_square as square};
 
     /// The largest distance from a vertex of `a` to the nearest vertex of `b`.
     fn max_vertex_gap(a: &ConvexPolygon, b: &ConvexPolygon) -> f64 {
