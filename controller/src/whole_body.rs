@@ -998,6 +998,47 @@ mod tests {
         assert!(kept < 0.5 * scaled, "kept {kept}, scaled {scaled}");
     }
 
+    /// Single support on a line along the right sole, with a hard sideways momentum rate
+    /// asked for: the QP's CoP across the line [m]. A ridge carries no moment about
+    /// itself, so the QP must not find one either.
+    fn cop_across_a_line_stance_pushed_sideways() -> f64 {
+        let state = right_single_support(1700.0);
+        let mut wb =
+            WholeBodyController::new(WholeBodyGains::default(), WbcSettings::default()).unwrap();
+        let kin = wb.update_kinematics(&state).unwrap();
+        let sole = [[0.13, 0.06], [-0.09, 0.06], [-0.09, -0.06], [0.13, -0.06]]
+            .map(|[x, y]| Vector2::new(x, y));
+        let level =
+            UnitQuaternion::from_euler_angles(0.0, 0.0, kin.sole_pose[1].rotation.euler_angles().2);
+        let desired = WholeBodyDesired {
+            in_contact: [false, true],
+            contact_points_sole: [sole, line_along_the_sole(0.0)],
+            cop_desired_sole: [None; 2],
+            foot_flat: [None, Some(level)],
+            on_point: false,
+            swing: Some((Side::Left, swing_target_ahead(&kin.sole_pose[0], 0.0))),
+            swing_lands_on_hinge: true,
+            momentum_rate_xy: Vector2::new(0.0, 400.0),
+            momentum_weight: MomentumWeight::High,
+            com_height: kin.com.z,
+            yaw: 0.0,
+            ankle_torque_limits: [None; 2],
+        };
+        let out = wb.solve(&state, &desired).unwrap();
+        out.cop_qp_sole[1].expect("a CoP on the stance foot").y
+    }
+
+    #[test]
+    fn a_line_stance_takes_no_moment_about_its_line() {
+        let across = cop_across_a_line_stance_pushed_sideways();
+        eprintln!("QP CoP {:.2} mm across the line", across * 1e3);
+        assert!(
+            across.abs() <= 0.5e-3,
+            "{:.2} mm across the line",
+            across * 1e3
+        );
+    }
+
     /// Lunging raises the swing foot's weight with the momentum weight, so the lunge
     /// comes from the upper body rather than from dragging the swing foot off its spot.
     #[test]

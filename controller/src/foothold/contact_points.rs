@@ -1,16 +1,22 @@
 //! A foothold as the QP sees it: a constant 4 contact points (paper §III).
 //!
 //! Polygons with more corners are reduced by repeatedly dropping the vertex whose removal
-//! loses the least area; lines and points are spread into a thin strip so the four points
-//! stay distinct and the QP keeps its size.
+//! loses the least area; a point is spread into a small square and a line into a thin
+//! strip, so the four points stay distinct and the QP keeps its size.
 
 use crate::polygon::ConvexPolygon;
 use nalgebra::Vector2;
 
 pub const CONTACT_POINTS_PER_FOOT: usize = 4;
 
-/// Half-width of the strip a line or point foothold becomes [m] (1 cm strip).
+/// Half-width of the square a point foothold becomes [m] (1 cm square).
 pub const STRIP_HALF_WIDTH: f64 = 0.005;
+
+/// Half-width of the strip a line foothold becomes [m]. A ridge carries no moment about
+/// itself, but the QP takes whatever the strip's width lets it: with 5 mm (up to 9 N m
+/// under the whole weight) the stance foot on `random-lines` rolled more than 5° about
+/// its line in 51 of 87 swings traced, with 0.3 mm in 9 of 91.
+pub const LINE_STRIP_HALF_WIDTH: f64 = 0.0003;
 
 /// Reduce `foothold` to exactly 4 points (sole frame).
 pub fn contact_points(foothold: &ConvexPolygon) -> [Vector2<f64>; CONTACT_POINTS_PER_FOOT] {
@@ -32,7 +38,7 @@ pub fn contact_points(foothold: &ConvexPolygon) -> [Vector2<f64>; CONTACT_POINTS
             let d = (b - a)
                 .try_normalize(1e-12)
                 .unwrap_or_else(|| Vector2::new(1.0, 0.0));
-            let n = Vector2::new(-d.y, d.x) * STRIP_HALF_WIDTH;
+            let n = Vector2::new(-d.y, d.x) * LINE_STRIP_HALF_WIDTH;
             [a + n, a - n, b - n, b + n]
         }
         _ => {
@@ -84,10 +90,22 @@ mod tests {
     }
 
     #[test]
-    fn a_line_becomes_a_one_centimetre_strip() {
+    fn a_line_becomes_a_strip_of_four_distinct_points_along_it() {
         let line = ConvexPolygon::hull(&[Vector2::new(-0.05, 0.0), Vector2::new(0.15, 0.0)]);
         let pts = contact_points(&line);
         let strip = ConvexPolygon::hull(&pts);
-        assert!((strip.area() - 0.2 * 0.01).abs() < 1e-12);
+        assert_eq!(strip.len(), 4);
+        assert!((strip.area() - 0.2 * 2.0 * LINE_STRIP_HALF_WIDTH).abs() < 1e-12);
+        assert!(pts
+            .iter()
+            .all(|p| p.y.abs() <= LINE_STRIP_HALF_WIDTH + 1e-12));
+    }
+
+    #[test]
+    fn a_point_becomes_a_one_centimetre_square() {
+        let point = ConvexPolygon::hull(&[Vector2::new(0.02, -0.01)]);
+        let square = ConvexPolygon::hull(&contact_points(&point));
+        assert!((square.area() - 0.01 * 0.01).abs() < 1e-12);
+        assert!((square.centroid() - Vector2::new(0.02, -0.01)).norm() < 1e-12);
     }
 }
