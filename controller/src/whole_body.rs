@@ -778,6 +778,17 @@ mod tests {
     }
 
     /// The 4 contact points of a line along the sole's x axis, `y` to its left.
+    /// The four corners of a whole sole (sole frame).
+    fn full_sole() -> [Vector2<f64>; 4] {
+        [[0.13, 0.06], [-0.09, 0.06], [-0.09, -0.06], [0.13, -0.06]]
+            .map(|[x, y]| Vector2::new(x, y))
+    }
+
+    /// A sole's orientation levelled, its yaw kept (the foot-flat target).
+    fn level_at(sole: &Isometry3<f64>) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_euler_angles(0.0, 0.0, sole.rotation.euler_angles().2)
+    }
+
     fn line_along_the_sole(y: f64) -> [Vector2<f64>; 4] {
         crate::foothold::contact_points::contact_points(&ConvexPolygon::hull(&[
             Vector2::new(-0.09, y),
@@ -799,10 +810,8 @@ mod tests {
             WholeBodyController::new(WholeBodyGains::default(), WbcSettings::default()).unwrap();
         let kin = wb.update_kinematics(&state).unwrap();
         let line = line_along_the_sole(0.0);
-        let sole = [[0.13, 0.06], [-0.09, 0.06], [-0.09, -0.06], [0.13, -0.06]]
-            .map(|[x, y]| Vector2::new(x, y));
-        let level =
-            UnitQuaternion::from_euler_angles(0.0, 0.0, kin.sole_pose[0].rotation.euler_angles().2);
+        let sole = full_sole();
+        let level = level_at(&kin.sole_pose[0]);
         let desired = WholeBodyDesired {
             in_contact: [true, true],
             contact_points_sole: [line, sole],
@@ -930,8 +939,7 @@ mod tests {
         let state = right_single_support(1500.0);
         let mut wb = WholeBodyController::new(WholeBodyGains::default(), settings).unwrap();
         let kin = wb.update_kinematics(&state).unwrap();
-        let sole = [[0.13, 0.06], [-0.09, 0.06], [-0.09, -0.06], [0.13, -0.06]]
-            .map(|[x, y]| Vector2::new(x, y));
+        let sole = full_sole();
         let target = swing_target_ahead(&kin.sole_pose[0], 0.03);
         let desired = WholeBodyDesired {
             in_contact: [false, true],
@@ -1006,10 +1014,8 @@ mod tests {
         let mut wb =
             WholeBodyController::new(WholeBodyGains::default(), WbcSettings::default()).unwrap();
         let kin = wb.update_kinematics(&state).unwrap();
-        let sole = [[0.13, 0.06], [-0.09, 0.06], [-0.09, -0.06], [0.13, -0.06]]
-            .map(|[x, y]| Vector2::new(x, y));
-        let level =
-            UnitQuaternion::from_euler_angles(0.0, 0.0, kin.sole_pose[1].rotation.euler_angles().2);
+        let sole = full_sole();
+        let level = level_at(&kin.sole_pose[1]);
         let desired = WholeBodyDesired {
             in_contact: [false, true],
             contact_points_sole: [sole, line_along_the_sole(0.0)],
