@@ -777,7 +777,6 @@ mod tests {
         state
     }
 
-    /// The 4 contact points of a line along the sole's x axis, `y` to its left.
     /// The four corners of a whole sole (sole frame).
     fn full_sole() -> [Vector2<f64>; 4] {
         [[0.13, 0.06], [-0.09, 0.06], [-0.09, -0.06], [0.13, -0.06]]
@@ -789,6 +788,7 @@ mod tests {
         UnitQuaternion::from_euler_angles(0.0, 0.0, sole.rotation.euler_angles().2)
     }
 
+    /// The 4 contact points of a line along the sole's x axis, `y` to its left.
     fn line_along_the_sole(y: f64) -> [Vector2<f64>; 4] {
         crate::foothold::contact_points::contact_points(&ConvexPolygon::hull(&[
             Vector2::new(-0.09, y),

@@ -10,7 +10,7 @@ use nalgebra::Vector2;
 pub const CONTACT_POINTS_PER_FOOT: usize = 4;
 
 /// Half-width of the square a point foothold becomes [m] (1 cm square).
-pub const STRIP_HALF_WIDTH: f64 = 0.005;
+pub const POINT_HALF_WIDTH: f64 = 0.005;
 
 /// Half-width of the strip a line foothold becomes [m]. A ridge carries no moment about
 /// itself, but the QP takes whatever the strip's width lets it: with 5 mm (up to 9 N m
@@ -25,7 +25,7 @@ pub fn contact_points(foothold: &ConvexPolygon) -> [Vector2<f64>; CONTACT_POINTS
         0 => [Vector2::zeros(); 4],
         1 => {
             let c = v[0];
-            let h = STRIP_HALF_WIDTH;
+            let h = POINT_HALF_WIDTH;
             [
                 c + Vector2::new(h, h),
                 c + Vector2::new(-h, h),
