@@ -932,6 +932,29 @@ mod tests {
         }
     }
 
+    /// The desired of a right-foot single support on `stance` (sole frame), the left
+    /// swinging to `target`, with nothing else asked for; tests change what they vary.
+    fn right_stance_desired(
+        kin: &Kinematics,
+        stance: [Vector2<f64>; 4],
+        target: SwingSample,
+    ) -> WholeBodyDesired {
+        WholeBodyDesired {
+            in_contact: [false, true],
+            contact_points_sole: [full_sole(), stance],
+            cop_desired_sole: [None; 2],
+            foot_flat: [None, None],
+            on_point: false,
+            swing: Some((Side::Left, target)),
+            swing_lands_on_hinge: true,
+            momentum_rate_xy: Vector2::zeros(),
+            momentum_weight: MomentumWeight::Normal,
+            com_height: kin.com.z,
+            yaw: 0.0,
+            ankle_torque_limits: [None; 2],
+        }
+    }
+
     /// Atlas in single support on its right foot, the left swinging towards a spot 3 cm
     /// ahead of it, while lunging asks for a hard backward momentum rate; returns how far
     /// the QP's swing-foot acceleration falls short of the task's, forward [m/s²].
@@ -939,21 +962,11 @@ mod tests {
         let state = right_single_support(1500.0);
         let mut wb = WholeBodyController::new(WholeBodyGains::default(), settings).unwrap();
         let kin = wb.update_kinematics(&state).unwrap();
-        let sole = full_sole();
         let target = swing_target_ahead(&kin.sole_pose[0], 0.03);
         let desired = WholeBodyDesired {
-            in_contact: [false, true],
-            contact_points_sole: [sole, sole],
-            cop_desired_sole: [None; 2],
-            foot_flat: [None, None],
-            on_point: false,
-            swing: Some((Side::Left, target)),
-            swing_lands_on_hinge: true,
             momentum_rate_xy: Vector2::new(-400.0, 0.0),
             momentum_weight: MomentumWeight::High,
-            com_height: kin.com.z,
-            yaw: 0.0,
-            ankle_torque_limits: [None; 2],
+            ..right_stance_desired(&kin, full_sole(), target)
         };
         let out = wb.solve(&state, &desired).unwrap();
         let (chosen, asked) = out.swing_acceleration.expect("a swing foot");
@@ -977,18 +990,10 @@ mod tests {
         ));
         let target = swing_target_ahead(&kin.sole_pose[0], 0.2);
         let desired = WholeBodyDesired {
-            in_contact: [false, true],
             contact_points_sole: [post, post],
-            cop_desired_sole: [None; 2],
             foot_flat: [None, Some(kin.sole_pose[1].rotation)],
             on_point,
-            swing: Some((Side::Left, target)),
-            swing_lands_on_hinge: true,
-            momentum_rate_xy: Vector2::zeros(),
-            momentum_weight: MomentumWeight::Normal,
-            com_height: kin.com.z,
-            yaw: 0.0,
-            ankle_torque_limits: [None; 2],
+            ..right_stance_desired(&kin, post, target)
         };
         let out = wb.solve(&state, &desired).unwrap();
         out.pelvis_angular_acceleration.xy().norm()
@@ -1014,21 +1019,12 @@ mod tests {
         let mut wb =
             WholeBodyController::new(WholeBodyGains::default(), WbcSettings::default()).unwrap();
         let kin = wb.update_kinematics(&state).unwrap();
-        let sole = full_sole();
-        let level = level_at(&kin.sole_pose[1]);
+        let target = swing_target_ahead(&kin.sole_pose[0], 0.0);
         let desired = WholeBodyDesired {
-            in_contact: [false, true],
-            contact_points_sole: [sole, line_along_the_sole(0.0)],
-            cop_desired_sole: [None; 2],
-            foot_flat: [None, Some(level)],
-            on_point: false,
-            swing: Some((Side::Left, swing_target_ahead(&kin.sole_pose[0], 0.0))),
-            swing_lands_on_hinge: true,
+            foot_flat: [None, Some(level_at(&kin.sole_pose[1]))],
             momentum_rate_xy: Vector2::new(0.0, 400.0),
             momentum_weight: MomentumWeight::High,
-            com_height: kin.com.z,
-            yaw: 0.0,
-            ankle_torque_limits: [None; 2],
+            ..right_stance_desired(&kin, line_along_the_sole(0.0), target)
         };
         let out = wb.solve(&state, &desired).unwrap();
         out.cop_qp_sole[1].expect("a CoP on the stance foot").y
