@@ -1,6 +1,8 @@
 //! Success rates on partial footholds (issue 7): whole sessions (`foothold run`, with
 //! sim, estimator, controller and planner as processes, lockstep, default noise), judged
-//! by the run summary from SIM_TRUTH. Too long for CI; run it by hand:
+//! by the run summary from SIM_TRUTH. Each row's success rate comes with its Wilson 95 %
+//! interval (`foothold_tests::success_rate`): 20 runs pin a rate down only to about
+//! ±20 points. Too long for CI; run it by hand:
 //!
 //!     cargo bench -p foothold-tests --bench partial_footholds -- --runs 4
 //!
@@ -19,6 +21,7 @@
 
 use anyhow::{bail, Context, Result};
 use foothold_tests::bin_path;
+use foothold_tests::success_rate::wilson_interval;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -291,8 +294,8 @@ fn main() -> Result<()> {
     });
     bar.finish();
     println!(
-        "\n{:<24} {:>8} {:>9}  {:>16} {:>15} {:>15}  steps per run",
-        "row", "success", "rate", "exploration s", "line offset mm", "area err cm2"
+        "\n{:<24} {:>8} {:>19}  {:>16} {:>15} {:>15}  steps per run",
+        "row", "success", "rate (95 % CI)", "exploration s", "line offset mm", "area err cm2"
     );
     for (row, mut outcomes) in rows.iter().zip(results.into_inner().unwrap()) {
         outcomes.sort_by_key(|(k, _)| *k);
@@ -309,11 +312,11 @@ fn main() -> Result<()> {
         let mut areas: Vec<f64> = ok.iter().flat_map(|o| o.area_error_cm2.clone()).collect();
         let max_area = areas.iter().cloned().fold(f64::NAN, f64::max);
         println!(
-            "{:<24} {:>4}/{:<3} {:>8.0}%  {:>7.2} median {:>6.1} max {:>5.1} {:>5.1} max {:>5.1}  {}{}",
+            "{:<24} {:>4}/{:<3} {:>19}  {:>7.2} median {:>6.1} max {:>5.1} {:>5.1} max {:>5.1}  {}{}",
             row.name,
             wins,
             outcomes.len(),
-            100.0 * wins as f64 / outcomes.len() as f64,
+            rate_with_interval(wins, outcomes.len()),
             median(&mut explore),
             median(&mut offsets) * 1e3,
             max_offset * 1e3,
@@ -334,4 +337,17 @@ fn main() -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// "45% (26-66)": the success rate and its Wilson 95 % interval.
+fn rate_with_interval(wins: usize, runs: usize) -> String {
+    match wilson_interval(wins, runs) {
+        Some((lo, hi)) => format!(
+            "{:.0}% ({:.0}-{:.0})",
+            100.0 * wins as f64 / runs as f64,
+            100.0 * lo,
+            100.0 * hi
+        ),
+        None => "-".to_string(),
+    }
 }

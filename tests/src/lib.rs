@@ -6,6 +6,7 @@
 //! their guard drops, including when a test panics.
 
 pub mod session;
+pub mod success_rate;
 
 use anyhow::{bail, Context, Result};
 use std::net::UdpSocket;
