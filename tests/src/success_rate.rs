@@ -23,7 +23,7 @@ pub fn wilson_interval(successes: usize, runs: usize) -> Option<(f64, f64)> {
 mod tests {
     use super::*;
 
-    /// P(K = k) for K ~ Binomial(n, p), from the log-gamma-free product form.
+    /// P(K = k) for K ~ Binomial(n, p), the coefficient built up as a product.
     fn binomial_pmf(n: usize, k: usize, p: f64) -> f64 {
         let mut c = 1.0;
         for i in 0..k {
@@ -51,7 +51,7 @@ mod tests {
     /// The interval holds the true rate in about 95 % of N-run benchmarks: the coverage,
     /// summed exactly over the binomial distribution, stays within 91 to 99 % for the
     /// rates and run counts the benchmark uses (Wilson's dips a little below nominal at
-    /// some rates; with z = 1 instead of 1.96 it would be 38 to 80 %).
+    /// some rates; with z = 1 instead of 1.96 it would be 38 to 91 %).
     #[test]
     fn covers_the_true_rate_about_95_percent_of_the_time() {
         for n in [10, 20, 40, 50] {
