@@ -34,7 +34,7 @@ pub const EMBEDDED: [(&str, &str); 8] = [
     ),
     (
         "random-lines",
-        "randomly yawed line stones over a pit, from the seed",
+        "randomly yawed line stones over a pit (seed 7; `random-lines:SEED` for another)",
     ),
     (
         "point",
@@ -52,8 +52,17 @@ pub fn names() -> Vec<&'static str> {
     EMBEDDED.iter().map(|(n, _)| *n).collect()
 }
 
-/// An embedded scenario by name.
+/// The seed of a `random-lines:SEED` name (the benchmark's layouts by seed).
+fn random_lines_seed(name: &str) -> Option<u64> {
+    name.strip_prefix("random-lines:")?.parse().ok()
+}
+
+/// An embedded scenario by name; `random-lines:SEED` is `random-lines` laid out from
+/// that seed (the plain name uses seed 7).
 pub fn embedded(name: &str) -> Result<Scenario, ScenarioError> {
+    if let Some(seed) = random_lines_seed(name) {
+        return random_lines(seed).and_then(ScenarioBuilder::build);
+    }
     match name {
         "flat" => flat(),
         "lines" => lines("lines"),
@@ -79,7 +88,7 @@ pub fn embedded(name: &str) -> Result<Scenario, ScenarioError> {
 
 /// An embedded scenario by name, or else a scenario file by path.
 pub fn load(name_or_path: &str) -> Result<Scenario, ScenarioError> {
-    if names().contains(&name_or_path) {
+    if names().contains(&name_or_path) || random_lines_seed(name_or_path).is_some() {
         embedded(name_or_path)
     } else if std::path::Path::new(name_or_path).exists() {
         crate::file::from_file(std::path::Path::new(name_or_path))

@@ -124,6 +124,24 @@ fn random_lines_depend_on_the_seed_only() {
     assert_ne!(a.terrain, c.terrain);
 }
 
+#[test]
+fn a_random_lines_seed_can_be_named() {
+    let named = scenario::load("random-lines:4").unwrap();
+    let built = scenario::embedded::random_lines(4)
+        .unwrap()
+        .build()
+        .unwrap();
+    assert_eq!(named, built);
+    assert_eq!(
+        scenario::load("random-lines").unwrap(),
+        scenario::embedded::random_lines(7).unwrap().build().unwrap()
+    );
+    for bad in ["random-lines:", "random-lines:x", "random-lines:-1"] {
+        let e = scenario::load(bad).unwrap_err().to_string();
+        assert!(e.contains("unknown scenario"), "{bad}: {e}");
+    }
+}
+
 /// The top edge of a box: its two highest vertices (world).
 fn top_edge(b: &scenario::TerrainBox) -> ([f64; 3], [f64; 3]) {
     let mut v: Vec<[f64; 3]> = b.vertices.iter().map(|p| [p.x, p.y, p.z]).collect();
