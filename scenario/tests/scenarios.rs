@@ -134,7 +134,10 @@ fn a_random_lines_seed_can_be_named() {
     assert_eq!(named, built);
     assert_eq!(
         scenario::load("random-lines").unwrap(),
-        scenario::embedded::random_lines(7).unwrap().build().unwrap()
+        scenario::embedded::random_lines(7)
+            .unwrap()
+            .build()
+            .unwrap()
     );
     for bad in ["random-lines:", "random-lines:x", "random-lines:-1"] {
         let e = scenario::load(bad).unwrap_err().to_string();
