@@ -18,6 +18,9 @@
 //! a line stance (the planner's `--poor-stance-swing-time`; its default is 0.4 s, and
 //! full stances swing 0.6 s), which measure the paper's claim that faster swings are more
 //! robust on a line stance.
+//!
+//! Under each row the runs (for `random-lines`, the seeds) that walked end to end are
+//! listed: some seeds are far harder than others, so two trials compare best seed by seed.
 
 use anyhow::{bail, Context, Result};
 use foothold_tests::bin_path;
@@ -299,6 +302,15 @@ fn main() -> Result<()> {
     );
     for (row, mut outcomes) in rows.iter().zip(results.into_inner().unwrap()) {
         outcomes.sort_by_key(|(k, _)| *k);
+        // Seeds differ in how hard they are, so trials compare best run by run.
+        let walked: Vec<String> = outcomes
+            .iter()
+            .filter(|(_, o)| o.as_ref().is_ok_and(|o| o.success))
+            .map(|(k, _)| match row.scenario {
+                "random-lines" => (opts.first_seed + *k as u64 - 1).to_string(),
+                _ => k.to_string(),
+            })
+            .collect();
         let outcomes: Vec<Result<Outcome>> = outcomes.into_iter().map(|(_, o)| o).collect();
         let ok: Vec<Outcome> = outcomes
             .iter()
@@ -330,6 +342,20 @@ fn main() -> Result<()> {
                 format!(" ({errors} sessions failed to run)")
             } else {
                 String::new()
+            }
+        );
+        println!(
+            "{:<24} walked end to end: {} {}",
+            "",
+            if row.scenario == "random-lines" {
+                "seeds"
+            } else {
+                "runs"
+            },
+            if walked.is_empty() {
+                "none".to_string()
+            } else {
+                walked.join(" ")
             }
         );
         for e in outcomes.iter().filter_map(|o| o.as_ref().err()) {
