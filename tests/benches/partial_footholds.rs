@@ -344,20 +344,17 @@ fn main() -> Result<()> {
                 String::new()
             }
         );
-        println!(
-            "{:<24} walked end to end: {} {}",
-            "",
-            if row.scenario == "random-lines" {
-                "seeds"
-            } else {
-                "runs"
-            },
-            if walked.is_empty() {
-                "none".to_string()
-            } else {
-                walked.join(" ")
-            }
-        );
+        let kind = if row.scenario == "random-lines" {
+            "seeds"
+        } else {
+            "runs"
+        };
+        let walked = if walked.is_empty() {
+            "none".to_string()
+        } else {
+            format!("{kind} {}", walked.join(" "))
+        };
+        println!("{:<24} walked end to end: {walked}", "");
         for e in outcomes.iter().filter_map(|o| o.as_ref().err()) {
             eprintln!("  {}: {e:#}", row.name);
         }
