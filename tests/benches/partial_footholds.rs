@@ -149,6 +149,13 @@ struct Options {
     swing_time: Option<f64>,
 }
 
+impl Options {
+    /// The `random-lines` seed of run `run` (from 1).
+    fn seed(&self, run: usize) -> u64 {
+        self.first_seed + run as u64 - 1
+    }
+}
+
 fn run_one(row: &Row, run: usize, port: u16, opts: &Options) -> Result<Outcome> {
     let dir = std::env::temp_dir().join(format!(
         "foothold-bench-{}-{}-{run}",
@@ -157,7 +164,7 @@ fn run_one(row: &Row, run: usize, port: u16, opts: &Options) -> Result<Outcome> 
     ));
     std::fs::create_dir_all(&dir)?;
     let scenario = if row.scenario == "random-lines" {
-        let seed = opts.first_seed + run as u64 - 1;
+        let seed = opts.seed(run);
         let s = scenario::embedded::random_lines(seed)?.build()?;
         let p = dir.join("scenario.toml");
         std::fs::write(&p, scenario::to_toml_string(&s)?)?;
@@ -307,7 +314,7 @@ fn main() -> Result<()> {
             .iter()
             .filter(|(_, o)| o.as_ref().is_ok_and(|o| o.success))
             .map(|(k, _)| match row.scenario {
-                "random-lines" => (opts.first_seed + *k as u64 - 1).to_string(),
+                "random-lines" => opts.seed(*k).to_string(),
                 _ => k.to_string(),
             })
             .collect();
