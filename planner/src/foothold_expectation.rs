@@ -28,6 +28,19 @@ pub struct Expectation {
     pub snapped: Option<SolePose2>,
 }
 
+impl Expectation {
+    /// How far a line foothold falls short of a full line (0.2 m), 0..1; 0 for other kinds.
+    pub fn line_shortfall(&self) -> f64 {
+        match self.region.kind {
+            FootholdKind::Line => (1.0 - self.region.length / FULL_LINE_LENGTH).clamp(0.0, 1.0),
+            _ => 0.0,
+        }
+    }
+}
+
+/// A line this long counts as a full one (its quality is 0.2 from here on).
+const FULL_LINE_LENGTH: f64 = 0.2;
+
 /// The centre of the sole's contact polygon: where a foothold is best centred.
 pub fn sole_centre(sole: &SoleShape) -> Point2 {
     polygon::centroid(&sole.contact_sole)
@@ -231,7 +244,7 @@ fn judge_region(
                     params.min_line_length * 100.0
                 )
             });
-            (0.2 * (region.length / 0.2).min(1.0), off, rej)
+            (0.2 * (region.length / FULL_LINE_LENGTH).min(1.0), off, rej)
         }
         FootholdKind::Point => {
             let off = dist(polygon::centroid(&region.polygon_sole), c);

@@ -342,7 +342,8 @@ impl FootstepSearch<'_> {
                 }
                 let g_new = c.g_lower
                     + p.cost_poor_foothold * (1.0 - e.quality)
-                    + p.cost_off_centre * e.centre_offset;
+                    + p.cost_off_centre * e.centre_offset
+                    + p.cost_short_line * e.line_shortfall();
                 if best_g.get(&c.key).is_some_and(|&bg| bg <= g_new + 1e-12) {
                     continue;
                 }

@@ -99,6 +99,12 @@ pub struct PlannerParameters {
     pub cost_per_radian: f64,
     pub cost_poor_foothold: f64,
     pub cost_off_centre: f64,
+    /// Cost of a line foothold shorter than a full line (0.2 m), per unit of
+    /// `1 - length / 0.2 m`. On `random-lines` the seeds whose plans had three or four
+    /// lines under 12 cm walked end to end less often (41 %) than those with up to two
+    /// (69 %). Off by default: at 1 the plans had fewer short lines, but 4 of 20 seeds
+    /// ran out of `time_budget` (session 21). The planner's `--short-line-cost`.
+    pub cost_short_line: f64,
     /// Cost per radian a step's yaw is off the goal's heading: without it a plan onto
     /// `lines` walked crabwise, every foot turned 11.5° (one turn costs less than two).
     pub cost_off_heading: f64,
@@ -141,6 +147,7 @@ impl Default for PlannerParameters {
             cost_per_radian: 0.5,
             cost_poor_foothold: 1.0,
             cost_off_centre: 4.0,
+            cost_short_line: 0.0,
             cost_off_heading: 0.2,
             support: SupportSettings::default(),
         }
@@ -180,7 +187,7 @@ impl PlannerParameters {
                 return bad(name, format!("must be positive and finite, got {v}"));
             }
         }
-        let non_negative: [(&'static str, f64); 11] = [
+        let non_negative: [(&'static str, f64); 12] = [
             ("max_step_back", self.max_step_back),
             ("max_line_end_gap", self.max_line_end_gap),
             ("min_partial_ankle_margin", self.min_partial_ankle_margin),
@@ -191,6 +198,7 @@ impl PlannerParameters {
             ("cost_per_radian", self.cost_per_radian),
             ("cost_poor_foothold", self.cost_poor_foothold),
             ("cost_off_centre", self.cost_off_centre),
+            ("cost_short_line", self.cost_short_line),
             ("cost_off_heading", self.cost_off_heading),
         ];
         for (name, v) in non_negative {

@@ -365,6 +365,47 @@ fn across_edge(t: &TerrainGeometry, step: &PlannedStep, tol: f64) -> f64 {
     a.min(std::f64::consts::PI - a)
 }
 
+/// The true edge's length under a line step's sole (clipped from the blocks' edges).
+fn true_line_length(t: &TerrainGeometry, step: &PlannedStep, tol: f64) -> f64 {
+    let pose = SolePose2::new(step.pose.x, step.pose.y, step.pose.yaw);
+    let (p, q) = true_line(t, &pose, step.pose.z, tol).expect("an edge under a line foothold");
+    (q[0] - p[0]).hypot(q[1] - p[1])
+}
+
+/// `cost_short_line` (off by default, the planner's `--short-line-cost`) steers a plan
+/// over `random-lines` onto longer lines, measured on the true edges under the soles.
+#[test]
+fn a_cost_on_short_lines_plans_longer_lines() {
+    let s = scenario::embedded::random_lines(14)
+        .unwrap()
+        .build()
+        .unwrap();
+    let t = s.geometry();
+    let short_lines = |cost: f64| {
+        let params = PlannerParameters {
+            cost_short_line: cost,
+            ..test_params()
+        };
+        let p = plan(&request_for_scenario(&s, 1).unwrap(), &t, &params);
+        assert_eq!(p.status, PlanStatus::Ok, "cost {cost}: {}", p.reason);
+        let tol = params.support.height_tolerance;
+        let mut short = 0;
+        for (i, st) in p.steps.iter().enumerate() {
+            check_step_against_truth("random-lines", i, st, &t, tol);
+            if st.foothold.kind == FootholdKind::Line && true_line_length(&t, st, tol) < 0.12 {
+                short += 1;
+            }
+        }
+        short
+    };
+    let (without, with) = (short_lines(0.0), short_lines(1.0));
+    println!("lines under 12 cm: {without} without the cost, {with} with it");
+    assert!(
+        with < without,
+        "{with} short lines with the cost, {without} without"
+    );
+}
+
 #[test]
 fn soles_on_randomly_yawed_stones_run_along_the_edges() {
     // Before the turn along the line (ten stones, seeds 1 to 8) the soles crossed their

@@ -12,7 +12,8 @@
 //! the temporary directory either way), `--first-seed K` for `random-lines` seeds
 //! K..K+N−1, `--controller-config FILE` to add controller settings (TOML) to every row,
 //! for experiments (a table a row sets too is refused by the controller),
-//! `--poor-stance-swing-time T` to set that planner option for every row.
+//! `--poor-stance-swing-time T` to set that planner option for every row, and
+//! `--short-line-cost C` the planner's cost of short lines.
 //! Rows: the scenario families, and ablations on `lines`: `lines-no-lunging`,
 //! `lines-no-exploration`, and `lines-swing-0.4` to `lines-swing-1.0`: the swing time off
 //! a line stance (the planner's `--poor-stance-swing-time`; its default is 0.4 s, and
@@ -104,11 +105,18 @@ fn session_file(dir: &Path, scenario: &str, row: &Row, opts: &Options) -> Result
         std::fs::write(&p, config)?;
         controller_args = format!(r#"args = ["--config", "{}"]"#, p.display());
     }
-    let planner_args = row
-        .swing_time
-        .or(opts.swing_time)
-        .map(|t| format!(r#"args = ["--poor-stance-swing-time", "{t}"]"#))
-        .unwrap_or_default();
+    let mut planner_flags = Vec::new();
+    if let Some(t) = row.swing_time.or(opts.swing_time) {
+        planner_flags.push(format!(r#""--poor-stance-swing-time", "{t}""#));
+    }
+    if let Some(c) = opts.short_line_cost {
+        planner_flags.push(format!(r#""--short-line-cost", "{c}""#));
+    }
+    let planner_args = if planner_flags.is_empty() {
+        String::new()
+    } else {
+        format!("args = [{}]", planner_flags.join(", "))
+    };
     let text = format!(
         r#"
 [[process]]
@@ -147,6 +155,8 @@ struct Options {
     extra_config: String,
     /// The planner's `--poor-stance-swing-time` for rows that do not set their own.
     swing_time: Option<f64>,
+    /// The planner's `--short-line-cost`.
+    short_line_cost: Option<f64>,
 }
 
 impl Options {
@@ -262,6 +272,7 @@ fn main() -> Result<()> {
         swing_time: value("--poor-stance-swing-time")
             .map(|v| v.parse())
             .transpose()?,
+        short_line_cost: value("--short-line-cost").map(|v| v.parse()).transpose()?,
     };
     let only: Option<Vec<String>> =
         value("--rows").map(|v| v.split(',').map(str::to_string).collect());

@@ -28,6 +28,10 @@ struct Args {
     /// as the stance gets better): the swing-time ablation of the paper's claim.
     #[arg(long)]
     poor_stance_swing_time: Option<f64>,
+    /// Cost of a line foothold shorter than a full line (0.2 m), per unit of the
+    /// shortfall (default 0, off); 1 costs a 10 cm line half a step. It slows the search.
+    #[arg(long)]
+    short_line_cost: Option<f64>,
 }
 
 enum Inbound {
@@ -51,9 +55,12 @@ fn main() -> anyhow::Result<()> {
     if let Some(t) = args.poor_stance_swing_time {
         defaults.fast_swing_time = t;
     }
+    if let Some(c) = args.short_line_cost {
+        defaults.cost_short_line = c;
+    }
     defaults
         .validate()
-        .context("the planner's --swing-time or --poor-stance-swing-time")?;
+        .context("the planner's --swing-time, --poor-stance-swing-time or --short-line-cost")?;
     let mut lcm = lcm::Lcm::new(args.lcm_url.as_deref()).context("opening LCM")?;
     let (tx, rx) = mpsc::channel::<Inbound>();
     let tx_map = tx.clone();
