@@ -358,17 +358,20 @@ fn random_lines_land_on_lines() {
 }
 
 /// The angle between a sole's x axis and the true edge under it [rad], in [0, π/2].
-fn across_edge(t: &TerrainGeometry, step: &PlannedStep, tol: f64) -> f64 {
+/// The true edge under a line step's sole (clipped from the blocks' edges), sole frame.
+fn true_edge(t: &TerrainGeometry, step: &PlannedStep, tol: f64) -> (Point2, Point2) {
     let pose = SolePose2::new(step.pose.x, step.pose.y, step.pose.yaw);
-    let (p, q) = true_line(t, &pose, step.pose.z, tol).expect("an edge under a line foothold");
+    true_line(t, &pose, step.pose.z, tol).expect("an edge under a line foothold")
+}
+
+fn across_edge(t: &TerrainGeometry, step: &PlannedStep, tol: f64) -> f64 {
+    let (p, q) = true_edge(t, step, tol);
     let a = (q[1] - p[1]).atan2(q[0] - p[0]).abs();
     a.min(std::f64::consts::PI - a)
 }
 
-/// The true edge's length under a line step's sole (clipped from the blocks' edges).
 fn true_line_length(t: &TerrainGeometry, step: &PlannedStep, tol: f64) -> f64 {
-    let pose = SolePose2::new(step.pose.x, step.pose.y, step.pose.yaw);
-    let (p, q) = true_line(t, &pose, step.pose.z, tol).expect("an edge under a line foothold");
+    let (p, q) = true_edge(t, step, tol);
     (q[0] - p[0]).hypot(q[1] - p[1])
 }
 

@@ -321,13 +321,11 @@ fn main() -> Result<()> {
     for (row, mut outcomes) in rows.iter().zip(results.into_inner().unwrap()) {
         outcomes.sort_by_key(|(k, _)| *k);
         // Seeds differ in how hard they are, so trials compare best run by run.
+        let seeded = row.scenario == "random-lines";
         let walked: Vec<String> = outcomes
             .iter()
             .filter(|(_, o)| o.as_ref().is_ok_and(|o| o.success))
-            .map(|(k, _)| match row.scenario {
-                "random-lines" => opts.seed(*k).to_string(),
-                _ => k.to_string(),
-            })
+            .map(|(k, _)| if seeded { opts.seed(*k) } else { *k as u64 }.to_string())
             .collect();
         let outcomes: Vec<Result<Outcome>> = outcomes.into_iter().map(|(_, o)| o).collect();
         let ok: Vec<Outcome> = outcomes
@@ -362,15 +360,10 @@ fn main() -> Result<()> {
                 String::new()
             }
         );
-        let kind = if row.scenario == "random-lines" {
-            "seeds"
-        } else {
-            "runs"
-        };
-        let walked = if walked.is_empty() {
-            "none".to_string()
-        } else {
-            format!("{kind} {}", walked.join(" "))
+        let walked = match (walked.is_empty(), seeded) {
+            (true, _) => "none".to_string(),
+            (false, true) => format!("seeds {}", walked.join(" ")),
+            (false, false) => format!("runs {}", walked.join(" ")),
         };
         println!("{:<24} walked end to end: {walked}", "");
         for e in outcomes.iter().filter_map(|o| o.as_ref().err()) {
