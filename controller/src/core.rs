@@ -633,6 +633,7 @@ impl ControllerCore {
             motion_direction: out.motion_direction,
             support: &support,
             lunging,
+            hinge_stance,
         });
         if matches!(out.phase, Phase::Standing) {
             self.yaw = mean_yaw(yaw_of(&walking.planted()[0]), yaw_of(&walking.planted()[1]));

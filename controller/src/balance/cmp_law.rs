@@ -18,6 +18,12 @@ pub struct CmpLawSettings {
     pub k_across: f64,
     /// How far the CMP may leave the support polygon while lunging [m] (~0.04).
     pub lunge_cmp_margin: f64,
+    /// How far the CMP may leave a line or point stance in single support without
+    /// lunging [m]. Kept on the line, the ICP across it had no feedback until lunging
+    /// began, and its error grew with e^(ω t) through each swing. With 4 cm the QP
+    /// holds it with the torso's angular momentum: `random-lines` seeds 1 to 20 walked
+    /// end to end 14 of 20, against 9 of 20 without (session 22).
+    pub hinge_stance_cmp_margin: f64,
 }
 
 impl Default for CmpLawSettings {
@@ -26,6 +32,7 @@ impl Default for CmpLawSettings {
             k_along: 2.5,
             k_across: 1.5,
             lunge_cmp_margin: 0.04,
+            hinge_stance_cmp_margin: 0.04,
         }
     }
 }
@@ -44,6 +51,8 @@ pub struct CmpLawInput<'a> {
     pub motion_direction: Vector2<f64>,
     pub support: &'a ConvexPolygon,
     pub lunging: bool,
+    /// Single support on a line or a point.
+    pub hinge_stance: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -83,6 +92,8 @@ impl CmpLaw {
             input.support,
             if input.lunging {
                 s.lunge_cmp_margin
+            } else if input.hinge_stance {
+                s.hinge_stance_cmp_margin
             } else {
                 0.0
             },
@@ -141,6 +152,7 @@ mod tests {
             motion_direction: Vector2::new(1.0, 0.0),
             support,
             lunging: false,
+            hinge_stance: false,
         }
     }
 
@@ -182,6 +194,26 @@ mod tests {
         inp.lunging = true;
         let out = law.evaluate(&inp);
         assert!((out.cmp_desired.x - 0.24).abs() < 1e-12);
+    }
+
+    /// On a line stance the CMP may leave the line by `hinge_stance_cmp_margin` to act
+    /// on the ICP across it; off a hinge it stays inside the support.
+    #[test]
+    fn a_hinge_stance_lets_the_cmp_off_its_line_by_the_margin() {
+        let line = ConvexPolygon::hull(&[Vector2::new(-0.1, 0.0), Vector2::new(0.1, 0.0)]);
+        let law = CmpLaw::default();
+        let mut inp = input(&line);
+        inp.icp = Vector2::new(0.0, 0.01);
+        let held = law.evaluate(&inp);
+        assert!(held.cmp_desired.y.abs() < 1e-12, "{:?}", held.cmp_desired);
+        inp.hinge_stance = true;
+        let free = law.evaluate(&inp);
+        // ξ + k_across (ξ - ξ_d) across the line: 2.5 cm, inside the 4 cm margin
+        assert!((free.cmp_desired.y - 0.025).abs() < 1e-12, "{:?}", free.cmp_desired);
+        inp.icp = Vector2::new(0.0, 0.03);
+        let bounded = law.evaluate(&inp);
+        let m = law.settings.hinge_stance_cmp_margin;
+        assert!((bounded.cmp_desired.y - m).abs() < 1e-12, "{:?}", bounded.cmp_desired);
     }
 
     /// ḣ_d = (m g / z)(x_com - x_cmp): with the CoM over the CMP there is no push.
