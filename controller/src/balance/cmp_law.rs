@@ -2,8 +2,9 @@
 //! of the QP (paper §IV):
 //!     x_cmp,d = ξ - ξ̇_d / ω0 + K (ξ - ξ_d),     ḣ_d = (m g / z) (x_com - x_cmp,d).
 //! K has separate gains along and across the direction of motion. Outside lunging the
-//! desired CMP is kept inside the support polygon; while lunging it may leave it by
-//! a bounded distance, which the QP realises through angular momentum.
+//! desired CMP is kept inside the support polygon, or near it in single support on a line
+//! or a point; while lunging it may leave it by a bounded distance. The QP realises a
+//! CMP off the support through angular momentum.
 
 use crate::polygon::ConvexPolygon;
 use nalgebra::{Vector2, Vector3};
@@ -209,11 +210,19 @@ mod tests {
         inp.hinge_stance = true;
         let free = law.evaluate(&inp);
         // ξ + k_across (ξ - ξ_d) across the line: 2.5 cm, inside the 4 cm margin
-        assert!((free.cmp_desired.y - 0.025).abs() < 1e-12, "{:?}", free.cmp_desired);
+        assert!(
+            (free.cmp_desired.y - 0.025).abs() < 1e-12,
+            "{:?}",
+            free.cmp_desired
+        );
         inp.icp = Vector2::new(0.0, 0.03);
         let bounded = law.evaluate(&inp);
         let m = law.settings.hinge_stance_cmp_margin;
-        assert!((bounded.cmp_desired.y - m).abs() < 1e-12, "{:?}", bounded.cmp_desired);
+        assert!(
+            (bounded.cmp_desired.y - m).abs() < 1e-12,
+            "{:?}",
+            bounded.cmp_desired
+        );
     }
 
     /// ḣ_d = (m g / z)(x_com - x_cmp): with the CoM over the CMP there is no push.
