@@ -328,8 +328,17 @@ impl FootstepSearch<'_> {
                         ..c.pose
                     },
                 };
-                let lifted = nodes[n.parent].pose;
-                match step_fits(&stance, &exps[n.exp], &lifted, swing, &pose, e, p) {
+                let lifted = &nodes[n.parent];
+                match step_fits(
+                    &stance,
+                    &exps[n.exp],
+                    &lifted.pose,
+                    &exps[lifted.exp],
+                    swing,
+                    &pose,
+                    e,
+                    p,
+                ) {
                     Ok(()) => {}
                     Err(Misfit::Reach) => {
                         rejections.reach += 1;

@@ -113,7 +113,8 @@ fn turned_step(
 ) -> Option<PathStep> {
     let step = &path[i];
     let (s, o) = (step.side.index(), step.side.other().index());
-    let (stance, stance_exp, lifted) = (&feet[o], &feet_exp[o], &feet[s]);
+    let (stance, stance_exp) = (&feet[o], &feet_exp[o]);
+    let (lifted, lifted_exp) = (&feet[s], &feet_exp[s]);
     let (next, after) = (path.get(i + 1), path.get(i + 2));
     let max_turn = p.max_step_yaw - 1e-6;
     // Within reach of the stance foot and of the next step (the stance again at the end).
@@ -130,15 +131,29 @@ fn turned_step(
         }
         let at = e.snapped.unwrap_or(along);
         let pose = FootPose::new(at.x, at.y, e.region.sole_z, at.yaw);
-        let fits = step_fits(stance, stance_exp, lifted, step.side, &pose, &e, p).is_ok()
+        let fits = step_fits(
+            stance, stance_exp, lifted, lifted_exp, step.side, &pose, &e, p,
+        )
+        .is_ok()
             && next.is_none_or(|n| {
-                step_fits(&pose, &e, stance, n.side, &n.pose, &n.expectation, p).is_ok()
+                step_fits(
+                    &pose,
+                    &e,
+                    stance,
+                    stance_exp,
+                    n.side,
+                    &n.pose,
+                    &n.expectation,
+                    p,
+                )
+                .is_ok()
             })
             && match (next, after) {
                 (Some(n), Some(a)) => step_fits(
                     &n.pose,
                     &n.expectation,
                     &pose,
+                    &e,
                     a.side,
                     &a.pose,
                     &a.expectation,

@@ -23,7 +23,10 @@ pub struct PlannerParameters {
     /// steps there stay short (with 0.4 m the controller's 0.8 m swings off a line stance
     /// caught the next block).
     pub max_poor_step_length: f64,
-    /// The longest swing (foot travel) when the stance or the new foothold is a line [m].
+    /// The longest swing (foot travel) when the stance foot, the lifting foot or the new
+    /// foothold is on a line [m]. Off the last stones of `random-lines` (seed 13), a
+    /// 0.69 m swing onto the end platform left the other leg stretched behind, and its
+    /// swing landed 11 cm short and behind the ICP.
     pub max_line_swing_length: f64,
     /// Largest backward reach [m].
     pub max_step_back: f64,

@@ -73,13 +73,15 @@ pub enum Misfit {
     Support,
 }
 
-/// The step of `side` from `lifted` to `to` (expecting `to_exp`) while the other foot
-/// stands at `stance` (expecting `stance_exp`): in reach, short enough when a line or
-/// point is involved, and with a double support large enough.
+/// The step of `side` from `lifted` (expecting `lifted_exp`) to `to` (expecting
+/// `to_exp`) while the other foot stands at `stance` (expecting `stance_exp`): in reach,
+/// short enough when a line or point is involved, and with a double support large enough.
+#[allow(clippy::too_many_arguments)]
 pub fn step_fits(
     stance: &FootPose,
     stance_exp: &Expectation,
     lifted: &FootPose,
+    lifted_exp: &Expectation,
     side: Side,
     to: &FootPose,
     to_exp: &Expectation,
@@ -90,7 +92,7 @@ pub fn step_fits(
     let line = |k| k == FootholdKind::Line;
     let (k_stance, k_new) = (stance_exp.region.kind, to_exp.region.kind);
     if (poor(k_stance) || poor(k_new)) && stance.relative(to).0 > p.max_poor_step_length + 1e-9
-        || (line(k_stance) || line(k_new))
+        || (line(k_stance) || line(k_new) || line(lifted_exp.region.kind))
             && lifted.distance_xy(to) > p.max_line_swing_length + 1e-9
     {
         return Err(Misfit::Reach);

@@ -409,6 +409,43 @@ fn a_cost_on_short_lines_plans_longer_lines() {
     );
 }
 
+/// A swing off a line is as short as one onto a line (`max_line_swing_length`), also
+/// when it lands on full ground: off the last stones of seed 13 a 0.69 m swing onto the
+/// end platform left the other leg stretched behind, and its swing landed 11 cm short.
+#[test]
+fn swings_off_a_line_are_no_longer_than_onto_one() {
+    let params = test_params();
+    for seed in [10, 13] {
+        let s = scenario::embedded::random_lines(seed)
+            .unwrap()
+            .build()
+            .unwrap();
+        let p = plan(
+            &request_for_scenario(&s, 1).unwrap(),
+            &s.geometry(),
+            &params,
+        );
+        assert_eq!(p.status, PlanStatus::Ok, "seed {seed}: {}", p.reason);
+        // The last placement of each foot: [left, right], with whether it is a line.
+        let mut last: Vec<(f64, f64, bool)> =
+            p.start_feet.iter().map(|f| (f.x, f.y, false)).collect();
+        let mut off_lines = 0;
+        for (i, st) in p.steps.iter().enumerate() {
+            let (x, y, on_line) = last[st.side.index()];
+            let swing = (st.pose.x - x).hypot(st.pose.y - y);
+            if on_line {
+                off_lines += 1;
+                assert!(
+                    swing <= params.max_line_swing_length + 1e-6,
+                    "seed {seed} step {i}: a {swing:.2} m swing off a line"
+                );
+            }
+            last[st.side.index()] = (st.pose.x, st.pose.y, st.foothold.kind == FootholdKind::Line);
+        }
+        assert!(off_lines >= 10, "seed {seed}: {off_lines} swings off lines");
+    }
+}
+
 #[test]
 fn soles_on_randomly_yawed_stones_run_along_the_edges() {
     // Before the turn along the line (ten stones, seeds 1 to 8) the soles crossed their
