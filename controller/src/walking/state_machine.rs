@@ -998,10 +998,11 @@ impl Walking {
             }
             _ => Vector2::zeros(),
         };
+        // Not while exploring: that hold lasts a second or more before the step, and
+        // with the next foothold in the safe area an ICP drifting out of a thin support
+        // towards it never set off lunging (`random-lines` seeds 16 and 30 fell so).
         let next_foothold = match self.phase {
-            Phase::Transfer { step } | Phase::Swing { step } | Phase::Explore { step } => {
-                self.steps[step].foothold_world()
-            }
+            Phase::Transfer { step } | Phase::Swing { step } => self.steps[step].foothold_world(),
             _ => ConvexPolygon::default(),
         };
         WalkingOutput {
