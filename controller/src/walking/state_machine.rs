@@ -1401,12 +1401,23 @@ mod tests {
             match out.phase {
                 Phase::Explore { step } => {
                     assert_eq!(step, 1);
+                    // the step after the hold is a second away: not in the safe area
+                    assert!(
+                        out.next_foothold.is_empty(),
+                        "a next foothold while exploring"
+                    );
                     // the reference comes to rest within 1.2 s of the touchdown
                     if t > explore_end - 0.3 {
                         held_icp.push(out.icp.icp);
                     }
                 }
-                Phase::Swing { step: 1 } => second_swing = Some(t),
+                Phase::Swing { step: 1 } => {
+                    assert!(
+                        !out.next_foothold.is_empty(),
+                        "no next foothold in the swing"
+                    );
+                    second_swing = Some(t)
+                }
                 _ => {}
             }
         }
