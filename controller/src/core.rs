@@ -41,7 +41,10 @@ pub struct SafetySettings {
     /// and the CMP's support are clipped to what the measured F_z allows, which a
     /// sideways force misses. On every foot the flat main walk fell in 3 of 5 runs at a
     /// fraction of 0.85 and 1 of 6 at 1.0 (the stance ankle roll held at its bound
-    /// through a swing while the ICP ran off sideways), against none of 30 without.
+    /// through a swing while the ICP ran off sideways), against none of 30 without. On
+    /// lines and points only (the default): off, a `random-lines` stance ankle roll
+    /// saturated at 45 N m on a line 2 cm beside the ankle and the foot rolled 38° onto
+    /// the block's face; seeds 1 to 40 walked 36/40 with the rows, 31/40 without.
     pub ankle_torque_in_qp: AnkleTorqueRows,
     /// Fraction of the ankle effort limits those rows allow.
     pub ankle_torque_qp_fraction: f64,
@@ -54,7 +57,7 @@ impl Default for SafetySettings {
             damping_per_effort: 0.1,
             fall_height_drop: 0.35,
             ankle_torque_margin: 0.85,
-            ankle_torque_in_qp: AnkleTorqueRows::Off,
+            ankle_torque_in_qp: AnkleTorqueRows::OnHinges,
             ankle_torque_qp_fraction: 1.0,
         }
     }

@@ -36,7 +36,7 @@ fn the_ankle_rows_setting_takes_its_three_values_and_refuses_others() {
     use controller::core::AnkleTorqueRows;
     assert_eq!(
         ControllerSettings::default().safety.ankle_torque_in_qp,
-        AnkleTorqueRows::Off
+        AnkleTorqueRows::OnHinges
     );
     for (name, value) in [
         ("off", AnkleTorqueRows::Off),

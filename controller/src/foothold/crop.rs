@@ -2,10 +2,13 @@
 //!
 //! A detected rotation is trusted only when (a) the desired CoP lies at least a margin
 //! past the line, on the side that will be cut, (b) the CoP error points within an
-//! angle of the line's normal towards that side, and (c) the CoP occupancy grid has
-//! fewer than a few occupied cells on that side: never cut where the CoP has been.
+//! angle of the line's normal towards that side, (c) when asked, that side has dropped
+//! since the measurement began (the foot turned down towards it, not just rocked while
+//! it settled), and (d) the CoP occupancy grid has fewer than a few occupied cells on
+//! that side: never cut where the CoP has been.
 
 use super::cop_grid::CopGrid;
+use super::foot_drop::SoleTurn;
 use super::line_of_rotation::LineOfRotation;
 use crate::polygon::ConvexPolygon;
 use nalgebra::Vector2;
@@ -16,6 +19,12 @@ pub struct CropSettings {
     pub min_desired_cop_distance: f64,
     /// Allowed angle between the CoP error and the line normal [rad] (~30°).
     pub max_error_angle: f64,
+    /// The cut side must have dropped this much since the measurement began (the sole
+    /// point `foot_drop_reach` from the line, world z) [m] (IHMC's 1 cm at 15 cm, about
+    /// 4°): on `random-lines` a toe 3.5 mm above its line turned down onto it, and a
+    /// crop at its first 1.5° cut the line to the stone's end corner.
+    pub min_foot_drop: f64,
+    pub foot_drop_reach: f64,
     /// Crop only while fewer occupied cells than this lie on the cut side (~2).
     pub max_occupied_cells: usize,
     /// Crops allowed per support phase (~6).
@@ -36,6 +45,8 @@ impl Default for CropSettings {
         Self {
             min_desired_cop_distance: 0.005,
             max_error_angle: 30f64.to_radians(),
+            min_foot_drop: 0.01,
+            foot_drop_reach: 0.15,
             max_occupied_cells: 2,
             max_crops: 6,
             min_area: 0.0,
@@ -52,6 +63,8 @@ pub enum CropDecision {
     DesiredCopNotPast,
     /// The CoP error does not point across the line.
     ErrorDirection,
+    /// The side to cut has not dropped enough.
+    NotDropped,
     /// The CoP has been on the side that would be cut.
     CopWasThere,
     /// No crops left in this support phase.
@@ -71,6 +84,7 @@ pub fn crop_at_line(
     line: &LineOfRotation,
     cop_desired: &Vector2<f64>,
     cop_measured: &Vector2<f64>,
+    turn: Option<&SoleTurn>,
     grid: &CopGrid,
 ) -> CropDecision {
     if *crops_done >= settings.max_crops {
@@ -86,6 +100,11 @@ pub fn crop_at_line(
     let cos = error.dot(&towards_cut) / error.norm().max(1e-12);
     if cos < settings.max_error_angle.cos() {
         return CropDecision::ErrorDirection;
+    }
+    if turn.is_some_and(|t| {
+        t.drop_towards(&towards_cut, settings.foot_drop_reach) < settings.min_foot_drop
+    }) {
+        return CropDecision::NotDropped;
     }
     if grid.occupied_right_of(&line.point, &line.direction) >= settings.max_occupied_cells {
         return CropDecision::CopWasThere;
@@ -105,6 +124,15 @@ mod tests {
     use super::*;
 
     use super::super::test_sole as sole;
+    use nalgebra::UnitQuaternion;
+
+    /// The sole rolled 0.1 rad down on its +y side: 15 mm at 15 cm.
+    fn dropped_towards_plus_y() -> SoleTurn {
+        SoleTurn {
+            since: UnitQuaternion::identity(),
+            now: UnitQuaternion::from_euler_angles(-0.1, 0.0, 0.0),
+        }
+    }
 
     /// The foot rests on an edge along x at y = 0: pushing the CoP to +y rotates it.
     #[test]
@@ -123,6 +151,7 @@ mod tests {
             &line,
             &Vector2::new(0.0, 0.05),
             &Vector2::new(0.0, 0.0),
+            Some(&dropped_towards_plus_y()),
             &grid,
         );
         assert_eq!(d, CropDecision::Cropped);
@@ -141,6 +170,7 @@ mod tests {
         let mut grid = CopGrid::new(CopGridSettings::default());
         let mut f = sole();
         let mut n = 0;
+        let dropped = dropped_towards_plus_y();
         // desired CoP only 2 mm past
         assert_eq!(
             crop_at_line(
@@ -150,6 +180,7 @@ mod tests {
                 &line,
                 &Vector2::new(0.0, 0.002),
                 &Vector2::zeros(),
+                Some(&dropped),
                 &grid
             ),
             CropDecision::DesiredCopNotPast
@@ -163,10 +194,31 @@ mod tests {
                 &line,
                 &Vector2::new(0.0, 0.01),
                 &Vector2::new(-0.05, 0.0),
+                Some(&dropped),
                 &grid
             ),
             CropDecision::ErrorDirection
         );
+        // the +y side has not turned down: level, or only 2° (5 mm at 15 cm)
+        for roll in [0.0, -0.035] {
+            let settling = SoleTurn {
+                since: UnitQuaternion::identity(),
+                now: UnitQuaternion::from_euler_angles(roll, 0.0, 0.0),
+            };
+            assert_eq!(
+                crop_at_line(
+                    &s,
+                    &mut f,
+                    &mut n,
+                    &line,
+                    &Vector2::new(0.0, 0.05),
+                    &Vector2::zeros(),
+                    Some(&settling),
+                    &grid
+                ),
+                CropDecision::NotDropped
+            );
+        }
         // the CoP has been there
         for _ in 0..3 {
             grid.add(&Vector2::new(0.05, 0.03));
@@ -180,6 +232,7 @@ mod tests {
                 &line,
                 &Vector2::new(0.0, 0.05),
                 &Vector2::zeros(),
+                Some(&dropped),
                 &grid
             ),
             CropDecision::CopWasThere
@@ -195,6 +248,7 @@ mod tests {
                 &line,
                 &Vector2::new(0.0, 0.05),
                 &Vector2::zeros(),
+                Some(&dropped),
                 &grid
             ),
             CropDecision::BudgetSpent

@@ -6,6 +6,7 @@ use super::contact_points::{contact_points, CONTACT_POINTS_PER_FOOT};
 use super::cop_grid::{CopGrid, CopGridSettings};
 use super::crop::{crop_at_line, CropDecision, CropSettings};
 use super::explore::{Exploration, ExplorationSettings};
+use super::foot_drop::SoleTurn;
 use super::line_fit::{fit_line, LineFit};
 use super::line_from_rocking::line_from_rocking;
 use super::line_of_rotation::LineOfRotation;
@@ -125,6 +126,9 @@ pub struct FootholdEstimator {
     crops: u32,
     /// The line of this support phase's last crop, the kept side on its left.
     last_crop: Option<LineOfRotation>,
+    /// The sole's orientation when the crop checks' foot-drop measurement began: the
+    /// first detecting tick, then each crop.
+    drop_reference: Option<UnitQuaternion<f64>>,
     velocity: VelocityRotationDetector,
     geometric: GeometricRotationDetector,
     exploration: Option<Exploration>,
@@ -149,6 +153,7 @@ impl FootholdEstimator {
             grid: CopGrid::new(settings.grid),
             crops: 0,
             last_crop: None,
+            drop_reference: None,
             velocity: VelocityRotationDetector::new(settings.velocity),
             geometric: GeometricRotationDetector::new(settings.geometric),
             exploration: None,
@@ -180,6 +185,7 @@ impl FootholdEstimator {
         self.grid.reset();
         self.crops = 0;
         self.last_crop = None;
+        self.drop_reference = None;
         self.velocity.reset();
         self.history_len = 0;
         self.history_head = 0;
@@ -301,6 +307,10 @@ impl FootholdEstimator {
             return update;
         }
         self.record(m.cop_sole, m.fz);
+        let turn = SoleTurn {
+            since: *self.drop_reference.get_or_insert(m.sole_orientation),
+            now: m.sole_orientation,
+        };
 
         let by_velocity = match self.settings.detectors {
             RotationDetectors::Velocity | RotationDetectors::Both => {
@@ -319,10 +329,17 @@ impl FootholdEstimator {
         };
         let line: Option<LineOfRotation> = by_velocity.or(by_geometry);
         if let Some(line) = line {
-            let d = self.judge_rotation(&line, by_velocity.is_some(), cop_desired, &m.cop_sole);
+            let d = self.judge_rotation(
+                &line,
+                by_velocity.is_some(),
+                cop_desired,
+                &m.cop_sole,
+                &turn,
+            );
             update.last_decision = Some(d);
             if d == CropDecision::Cropped {
                 update.cropped = true;
+                self.drop_reference = Some(m.sole_orientation);
                 self.velocity.reset();
                 if let Some(e) = self.exploration.as_mut() {
                     e.restart(time, m.cop_sole);
@@ -351,6 +368,7 @@ impl FootholdEstimator {
         along_omega: bool,
         cop_desired: &Vector2<f64>,
         cop_measured: &Vector2<f64>,
+        turn: &SoleTurn,
     ) -> CropDecision {
         let settings = &self.settings.crop;
         if self.kind == FootholdKind::Line {
@@ -383,6 +401,10 @@ impl FootholdEstimator {
                 return d;
             }
         }
+        // The foot-drop check guards expected lines only: a sole held flat on an edge
+        // nobody knew of rolls a degree or two, and with the check on every foothold
+        // `lines-unknown` kept the full sole there and fell (0/6; 4/6 so).
+        let turn = (self.kind == FootholdKind::Line).then_some(turn);
         let d = crop_at_line(
             settings,
             &mut self.foothold,
@@ -390,6 +412,7 @@ impl FootholdEstimator {
             line,
             cop_desired,
             cop_measured,
+            turn,
             &self.grid,
         );
         if d == CropDecision::Cropped {
@@ -504,14 +527,17 @@ mod tests {
         let mut cop_desired: Vector2<f64> = Vector2::zeros();
         let mut t = 0.0;
         let mut first_change = None;
+        // the toy foot turns at the roll rate the plant gives
+        let mut roll_angle = 0.0;
         while t < 12.0 && est.phase(t) != ExplorationPhase::Done {
             t += dt;
             let (cop, roll) = plant(t, &cop_desired);
+            roll_angle += roll * dt;
             let m = FootMeasurement {
                 cop_sole: cop,
                 fz: 800.0,
                 omega_world: Vector3::new(roll, 0.0, 0.0),
-                sole_orientation: UnitQuaternion::identity(),
+                sole_orientation: UnitQuaternion::from_euler_angles(roll_angle, 0.0, 0.0),
                 ground_normal_world: Vector3::z(),
             };
             let u = est.update(t, dt, &m, &cop_desired);
@@ -664,6 +690,67 @@ mod tests {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
                 (lo.min(v.x), hi.max(v.x))
             })
+    }
+
+    /// A line expected from the middle of the sole (x = 17 mm, a stone's end) to the
+    /// toe, the foot landed on that end with its toe a little high: asked forward, the
+    /// CoP stays at the stone's end while the toe turns down at 1 rad/s for `turning`
+    /// seconds, then the CoP can follow along the line if `toe_lands`. Returns the crops
+    /// and the foothold's x extent when exploration is done.
+    fn explore_from_a_stone_end(turning: f64, toe_lands: bool) -> (u32, (f64, f64)) {
+        let end = 0.017;
+        let mut est = exploring_line(&line_along_x_to(0.0, 0.137).clipped_along(
+            &Vector2::zeros(),
+            &Vector2::new(1.0, 0.0),
+            end,
+            1.0,
+        ));
+        let dt = 1e-3;
+        let (mut t, mut pitch, mut turned) = (0.0, 0.0, 0.0);
+        let mut cop_desired: Vector2<f64> = Vector2::new(end, 0.0);
+        while t < 12.0 && est.phase(t) != ExplorationPhase::Done {
+            t += dt;
+            let asked_forward = cop_desired.x > end + 0.004;
+            let landed = toe_lands && turned >= turning;
+            let rate = if asked_forward && !landed && turned < turning {
+                1.0
+            } else {
+                0.0
+            };
+            turned += rate * dt;
+            pitch += rate * dt;
+            let cop = if landed {
+                Vector2::new(cop_desired.x.clamp(end, 0.137), 0.0)
+            } else {
+                Vector2::new(end, 0.0)
+            };
+            let m = FootMeasurement {
+                cop_sole: cop,
+                fz: 800.0,
+                omega_world: Vector3::new(0.0, rate, 0.0),
+                sole_orientation: UnitQuaternion::from_euler_angles(0.0, pitch, 0.0),
+                ground_normal_world: Vector3::z(),
+            };
+            if let Some(c) = est.update(t, dt, &m, &cop_desired).cop_desired {
+                cop_desired = c;
+            }
+        }
+        assert_eq!(est.phase(t), ExplorationPhase::Done);
+        (est.crops(), x_extent(est.foothold()))
+    }
+
+    /// A toe that turns down 0.03 rad onto its line (4.5 mm at 15 cm) is settling, not
+    /// tipping off an edge: the line is kept. A foot that keeps turning is cut at the
+    /// stone's end. (Before the foot-drop check a crop at the first 1.5° cut a
+    /// `random-lines` line to its end corner.)
+    #[test]
+    fn a_toe_settling_onto_its_line_keeps_it_and_one_tipping_off_is_cut() {
+        let (crops, (_, hi)) = explore_from_a_stone_end(0.03, true);
+        assert_eq!(crops, 0, "the settling foot's line was cut to x <= {hi:.3}");
+        assert!(hi > 0.13, "the line ends at {hi:.3}");
+        let (crops, (_, hi)) = explore_from_a_stone_end(0.5, false);
+        assert!(crops >= 1, "the tipping foot was never cut");
+        assert!(hi < 0.025, "the tipping foot's foothold reaches {hi:.3}");
     }
 
     /// A line expected from the heel to the ankle, where the stone ends: the fit keeps

@@ -5,6 +5,7 @@ pub mod cop_grid;
 pub mod crop;
 pub mod estimator;
 pub mod explore;
+pub mod foot_drop;
 pub mod line_fit;
 pub mod line_from_rocking;
 pub mod line_of_rotation;
