@@ -160,43 +160,51 @@ mod tests {
         assert!((f.area() - 0.263 * 0.0669).abs() < 1e-9);
     }
 
-    #[test]
-    fn refuses_without_evidence() {
-        let s = CropSettings::default();
+    /// `crop_at_line` on the whole sole about an edge along x at y = 0, `done` crops
+    /// spent; a refusal leaves the foothold and the count as they were.
+    fn decide(
+        done: u32,
+        desired: [f64; 2],
+        measured: [f64; 2],
+        turn: &SoleTurn,
+        grid: &CopGrid,
+    ) -> CropDecision {
         let line = LineOfRotation {
             point: Vector2::zeros(),
             direction: Vector2::new(1.0, 0.0),
         };
+        let (mut f, mut n) = (sole(), done);
+        let d = crop_at_line(
+            &CropSettings::default(),
+            &mut f,
+            &mut n,
+            &line,
+            &Vector2::from(desired),
+            &Vector2::from(measured),
+            Some(turn),
+            grid,
+        );
+        if d != CropDecision::Cropped {
+            assert_eq!((f, n), (sole(), done), "a refusal changed the foothold");
+        }
+        d
+    }
+
+    #[test]
+    fn refuses_without_evidence() {
         let mut grid = CopGrid::new(CopGridSettings::default());
-        let mut f = sole();
-        let mut n = 0;
         let dropped = dropped_towards_plus_y();
+        let judge = |desired: [f64; 2], measured: [f64; 2], turn: &SoleTurn, grid: &CopGrid| {
+            decide(0, desired, measured, turn, grid)
+        };
         // desired CoP only 2 mm past
         assert_eq!(
-            crop_at_line(
-                &s,
-                &mut f,
-                &mut n,
-                &line,
-                &Vector2::new(0.0, 0.002),
-                &Vector2::zeros(),
-                Some(&dropped),
-                &grid
-            ),
+            judge([0.0, 0.002], [0.0, 0.0], &dropped, &grid),
             CropDecision::DesiredCopNotPast
         );
         // error along the line, not across it
         assert_eq!(
-            crop_at_line(
-                &s,
-                &mut f,
-                &mut n,
-                &line,
-                &Vector2::new(0.0, 0.01),
-                &Vector2::new(-0.05, 0.0),
-                Some(&dropped),
-                &grid
-            ),
+            judge([0.0, 0.01], [-0.05, 0.0], &dropped, &grid),
             CropDecision::ErrorDirection
         );
         // the +y side has not turned down: level, or only 2° (5 mm at 15 cm)
@@ -206,51 +214,26 @@ mod tests {
                 now: UnitQuaternion::from_euler_angles(roll, 0.0, 0.0),
             };
             assert_eq!(
-                crop_at_line(
-                    &s,
-                    &mut f,
-                    &mut n,
-                    &line,
-                    &Vector2::new(0.0, 0.05),
-                    &Vector2::zeros(),
-                    Some(&settling),
-                    &grid
-                ),
+                judge([0.0, 0.05], [0.0, 0.0], &settling, &grid),
                 CropDecision::NotDropped
             );
         }
+        // with every check passed it cuts
+        assert_eq!(
+            judge([0.0, 0.05], [0.0, 0.0], &dropped, &grid),
+            CropDecision::Cropped
+        );
         // the CoP has been there
         for _ in 0..3 {
             grid.add(&Vector2::new(0.05, 0.03));
             grid.add(&Vector2::new(-0.05, 0.03));
         }
         assert_eq!(
-            crop_at_line(
-                &s,
-                &mut f,
-                &mut n,
-                &line,
-                &Vector2::new(0.0, 0.05),
-                &Vector2::zeros(),
-                Some(&dropped),
-                &grid
-            ),
+            judge([0.0, 0.05], [0.0, 0.0], &dropped, &grid),
             CropDecision::CopWasThere
         );
-        assert_eq!(n, 0);
-        assert_eq!(f, sole());
-        let mut spent = 6;
         assert_eq!(
-            crop_at_line(
-                &s,
-                &mut f,
-                &mut spent,
-                &line,
-                &Vector2::new(0.0, 0.05),
-                &Vector2::zeros(),
-                Some(&dropped),
-                &grid
-            ),
+            decide(6, [0.0, 0.05], [0.0, 0.0], &dropped, &grid),
             CropDecision::BudgetSpent
         );
     }
