@@ -2,10 +2,11 @@
 //!
 //! A detected rotation is trusted only when (a) the desired CoP lies at least a margin
 //! past the line, on the side that will be cut, (b) the CoP error points within an
-//! angle of the line's normal towards that side, (c) when asked, that side has dropped
-//! since the measurement began (the foot turned down towards it, not just rocked while
-//! it settled), and (d) the CoP occupancy grid has fewer than a few occupied cells on
-//! that side: never cut where the CoP has been.
+//! angle of the line's normal towards that side, (c) when the caller gives the sole's
+//! turn (the estimator does on expected lines), that side has dropped since the
+//! measurement began (the foot turned down towards it, not just rocked while it
+//! settled), and (d) the CoP occupancy grid has fewer than a few occupied cells on that
+//! side: never cut where the CoP has been.
 
 use super::cop_grid::CopGrid;
 use super::foot_drop::SoleTurn;

@@ -403,7 +403,8 @@ impl FootholdEstimator {
         }
         // The foot-drop check guards expected lines only: a sole held flat on an edge
         // nobody knew of rolls a degree or two, and with the check on every foothold
-        // `lines-unknown` kept the full sole there and fell (0/6; 4/6 so).
+        // `lines-unknown` kept the full sole there and fell (0/6; 4/6 with it on
+        // expected lines only).
         let turn = (self.kind == FootholdKind::Line).then_some(turn);
         let d = crop_at_line(
             settings,
