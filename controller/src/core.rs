@@ -44,7 +44,8 @@ pub struct SafetySettings {
     /// through a swing while the ICP ran off sideways), against none of 30 without. On
     /// lines and points only (the default): off, a `random-lines` stance ankle roll
     /// saturated at 45 N m on a line 2 cm beside the ankle and the foot rolled 38° onto
-    /// the block's face; seeds 1 to 40 walked 36/40 with the rows, 31/40 without.
+    /// the block's face; seeds 1 to 40 walked 34/40 in each of two sets with the rows,
+    /// 31/40 in each of two without.
     pub ankle_torque_in_qp: AnkleTorqueRows,
     /// Fraction of the ankle effort limits those rows allow.
     pub ankle_torque_qp_fraction: f64,

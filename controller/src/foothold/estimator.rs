@@ -713,7 +713,7 @@ mod tests {
             t += dt;
             let asked_forward = cop_desired.x > end + 0.004;
             let landed = toe_lands && turned >= turning;
-            let rate = if asked_forward && !landed && turned < turning {
+            let rate = if asked_forward && turned < turning {
                 1.0
             } else {
                 0.0
