@@ -12,6 +12,7 @@ use crate::balance::cmp_law::{CmpLaw, CmpLawInput, CmpLawSettings};
 use crate::balance::com_height::{ComHeight, ComHeightSettings};
 use crate::balance::leg_stretch::{com_height_cap, SupportLeg};
 use crate::balance::lunging::{Lunging, LungingSettings};
+use crate::foothold::landing::expected_at_landing;
 use crate::foothold::{FootMeasurement, FootholdEstimator, FootholdEstimatorSettings};
 use crate::polygon::{ConvexPolygon, MAX_VERTICES};
 use crate::robot_state::RobotState;
@@ -547,8 +548,19 @@ impl ControllerCore {
         let icp = kin.com.xy() + kin.com_velocity.xy() / omega0;
         let out = walking.step(time, &feet, Some(icp));
         if let Some(step) = out.touchdown {
-            let expected =
-                (!step.foothold.is_empty()).then_some((&step.foothold, step.foothold_kind));
+            // Seed 8's foot landed 2.4 cm short of a platform edge and, keeping the plan's
+            // edge in the sole frame, stood its CoP over the gap until the heel dropped.
+            let landed = if step.foothold_kind.is_partial() {
+                expected_at_landing(
+                    &step.foothold,
+                    &step.sole_pose,
+                    &kin.sole_pose[step.side.index()],
+                    &self.full_sole,
+                )
+            } else {
+                step.foothold
+            };
+            let expected = (!landed.is_empty()).then_some((&landed, step.foothold_kind));
             let explore = step.explore && self.settings.walking.explore_footholds;
             self.footholds[step.side.index()].touchdown(time, expected, explore);
             self.hinge_landing_time[step.side.index()] =

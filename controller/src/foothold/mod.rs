@@ -6,6 +6,7 @@ pub mod crop;
 pub mod estimator;
 pub mod explore;
 pub mod foot_drop;
+pub mod landing;
 pub mod line_fit;
 pub mod line_from_rocking;
 pub mod line_of_rotation;
