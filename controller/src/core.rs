@@ -548,8 +548,9 @@ impl ControllerCore {
         let icp = kin.com.xy() + kin.com_velocity.xy() / omega0;
         let out = walking.step(time, &feet, Some(icp));
         if let Some(step) = out.touchdown {
-            // Seed 8's foot landed 2.4 cm short of a platform edge and, keeping the plan's
-            // edge in the sole frame, stood its CoP over the gap until the heel dropped.
+            // The terrain stays put when a foot lands off its plan: `random-lines` seed 8
+            // landed 2.4 cm short of a platform edge, and with the plan's edge kept in the
+            // sole frame its CoP went over the gap until the heel dropped.
             let landed = if step.foothold_kind.is_partial() {
                 expected_at_landing(
                     &step.foothold,
