@@ -206,8 +206,13 @@ impl ConvexPolygon {
         };
         // a segment longer than any foot, cut at each edge
         let far = d * 10.0;
-        let mut cut = Self::hull(&[point - far, point + far]);
-        let v = self.vertices();
+        Self::hull(&[point - far, point + far]).clipped_to(self)
+    }
+
+    /// The part inside `other`: clipped at each of its (counter-clockwise) edges.
+    pub fn clipped_to(&self, other: &Self) -> Self {
+        let v = other.vertices();
+        let mut cut = *self;
         for i in 0..v.len() {
             cut = cut.clip_left_of(&v[i], &(v[(i + 1) % v.len()] - v[i]));
         }

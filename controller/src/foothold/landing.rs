@@ -29,11 +29,7 @@ pub fn expected_at_landing(
     for (m, p) in moved.iter_mut().zip(v) {
         *m = to_landed * (p - offset);
     }
-    let mut clipped = ConvexPolygon::hull(&moved[..v.len()]);
-    let s = sole.vertices();
-    for i in 0..s.len() {
-        clipped = clipped.clip_left_of(&s[i], &(s[(i + 1) % s.len()] - s[i]));
-    }
+    let clipped = ConvexPolygon::hull(&moved[..v.len()]).clipped_to(sole);
     if clipped.is_empty() || clipped.len() < expected.len().min(2) {
         return *expected;
     }

@@ -71,11 +71,7 @@ pub fn post_over_cops(
     for (m, p) in moved.iter_mut().zip(v) {
         *m = p + t;
     }
-    let mut post = ConvexPolygon::hull(&moved[..v.len()]);
-    let s = sole.vertices();
-    for i in 0..s.len() {
-        post = post.clip_left_of(&s[i], &(s[(i + 1) % s.len()] - s[i]));
-    }
+    let post = ConvexPolygon::hull(&moved[..v.len()]).clipped_to(sole);
     (!post.is_empty()).then_some(post)
 }
 
