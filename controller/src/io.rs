@@ -91,7 +91,11 @@ pub fn run(core: &mut ControllerCore, settings: IoSettings, stop: &AtomicBool) -
     let mut qp_stats = TickStats::new(20_000);
 
     while !stop.load(Ordering::Relaxed) {
-        lcm.handle_timeout(Duration::from_millis(5))?;
+        // Drain what waits, so a tick slower than the input acts on the newest state and a
+        // backlog cannot hide that the input has stopped.
+        if lcm.handle_timeout(Duration::from_millis(5))? {
+            lcm.handle_pending()?;
+        }
         while let Ok(p) = plans.try_recv() {
             match plan_from_msg(&p.msg, &full_sole) {
                 Ok((id, t, start, steps)) => match core.commit_plan(id, t, &start, steps) {
