@@ -5,7 +5,7 @@
 //! | EST_ROBOT_STATE | bot_core.robot_state_t | in, keep-latest | 1 kHz | stale beyond `stale_after` (real time) or `lost_after` (lockstep): safe damping, counted |
 //! | COMMITTED_FOOTSTEP_PLAN | foothold.footstep_plan_t | in | on demand | checked; a rejection is reported with its reason |
 //! | STOP_WALKING | foothold.plan_control_t | in | on demand | stops at the next double support |
-//! | ATLAS_COMMAND | bot_core.atlas_command_t | out | one per state, same utime | never non-finite |
+//! | ATLAS_COMMAND | bot_core.atlas_command_t | out | one per state acted on, same utime (older states left waiting are skipped) | never non-finite |
 //! | CONTROLLER_STATUS | foothold.controller_status_t | out | every `status_every` ticks | |
 //! | PROCESS_STATUS | foothold.process_status_t | out | 1 Hz wall | |
 //!

@@ -4,7 +4,7 @@
 //! |---|---|---|---|
 //! | ATLAS_STATE | foothold.atlas_state_t | out | every tick (1 kHz of sim time) |
 //! | SIM_TRUTH | foothold.sim_truth_t | out | every `truth_every` ticks |
-//! | TERRAIN_MAP | foothold.terrain_map_t | out | every `terrain_map_period` of sim time, on change, 1 Hz wall while waiting |
+//! | TERRAIN_MAP | foothold.terrain_map_t | out | every `terrain_map_period` of sim time and at least 1 Hz wall, on change |
 //! | PROCESS_STATUS | foothold.process_status_t | out | 1 Hz wall |
 //! | ATLAS_COMMAND | bot_core.atlas_command_t | in | one per tick, `utime` = the answered state's |
 //! | SIM_COMMAND | foothold.sim_command_t | in | on demand |
@@ -153,9 +153,12 @@ impl Io {
         {
             self.lcm.publish(SIM_TRUTH, &sim.truth)?;
         }
+        // Also once a wall second: a sim running slower than real time would otherwise
+        // leave a planner that missed the first map without one when the plan is asked.
         let period = (sim.scenario_map_period_ticks()).max(1);
         if sim.terrain_version() != self.last_map_version
             || sim.tick() >= self.last_map_tick + period
+            || self.last_map_wall.elapsed() >= STATUS_PERIOD
         {
             self.publish_map(sim)?;
         }
