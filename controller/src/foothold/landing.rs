@@ -4,7 +4,7 @@
 //! landed frame and clipped to the sole, an edge the plan knew stays where it is in the
 //! world.
 
-use crate::polygon::ConvexPolygon;
+use crate::polygon::{ConvexPolygon, MAX_VERTICES};
 use nalgebra::{Isometry3, Rotation2, Vector2, Vector3};
 
 /// `expected` (planned sole frame) in the `landed` sole frame, clipped to `sole`. Only the
@@ -24,13 +24,14 @@ pub fn expected_at_landing(
     }
     let to_landed = Rotation2::new(-heading.y.atan2(heading.x));
     let offset = delta.translation.vector.xy();
-    let mut moved = [Vector2::zeros(); crate::polygon::MAX_VERTICES];
+    let mut moved = [Vector2::zeros(); MAX_VERTICES];
     let v = expected.vertices();
     for (m, p) in moved.iter_mut().zip(v) {
         *m = to_landed * (p - offset);
     }
     let clipped = ConvexPolygon::hull(&moved[..v.len()]).clipped_to(sole);
-    if clipped.is_empty() || clipped.len() < expected.len().min(2) {
+    // An empty clip, or a line cut down to a point, keeps the plan's foothold.
+    if clipped.len() < expected.len().min(2) {
         return *expected;
     }
     clipped
