@@ -92,6 +92,14 @@ impl PartialOrd for Open {
 
 type Key = (Side, i64, i64, i64, bool);
 
+/// One foot's part of the A* heuristic: its distance, turn and steps to its goal pose.
+#[derive(Clone, Copy)]
+struct HeuristicShare {
+    distance: f64,
+    turn: f64,
+    steps: f64,
+}
+
 /// A multiplicative hasher for the small integer keys of the lattice
 /// (SipHash's DoS resistance buys nothing here and costs time).
 #[derive(Default, Clone, Copy)]
@@ -171,25 +179,31 @@ impl FootstepSearch<'_> {
         // Two lower bounds: the feet's distances (each step moves one foot
         // at most a stride) and their headings (each step turns one foot at
         // most twice max_step_yaw against the goal's heading); the larger counts.
-        let heuristic = |side: Side, pose: &FootPose, other: &FootPose| {
-            let (g1, g2) = (&goal[side.index()], &goal[side.other().index()]);
-            let d = pose.distance_xy(g1) + other.distance_xy(g2);
-            let turn = crate::types::wrap_angle(pose.yaw - g1.yaw).abs()
-                + crate::types::wrap_angle(other.yaw - g2.yaw).abs();
-            // Steps each foot needs: a step moves a foot at most a stride
+        // Each foot's share is computed apart, so an expansion reckons its
+        // stance foot's share once for all its candidates.
+        let goal_trig = goal.map(|g| g.yaw.sin_cos());
+        let foot_share = |side: Side, f: &FootPose| {
+            let g = &goal[side.index()];
+            let (dx, dy) = (g.x - f.x, g.y - f.y);
+            // Steps the foot needs: a step moves a foot at most a stride
             // along its heading and (max - min width) across it, reckoned
             // in the foot's frame or the goal's, whichever is kinder.
-            let steps_for = |f: &FootPose, g: &FootPose| {
-                let along_across = |yaw: f64| {
-                    let (s, c) = yaw.sin_cos();
-                    let (dx, dy) = (g.x - f.x, g.y - f.y);
-                    let a = (c * dx + s * dy).abs() / stride;
-                    let b = (-s * dx + c * dy).abs() / lateral;
-                    a.max(b)
-                };
-                along_across(f.yaw).min(along_across(g.yaw))
+            let along_across = |(s, c): (f64, f64)| {
+                let a = (c * dx + s * dy).abs() / stride;
+                let b = (-s * dx + c * dy).abs() / lateral;
+                a.max(b)
             };
-            let steps = steps_for(pose, g1) + steps_for(other, g2);
+            let steps = along_across(f.yaw.sin_cos()).min(along_across(goal_trig[side.index()]));
+            HeuristicShare {
+                distance: dx.hypot(dy),
+                turn: crate::types::wrap_angle(f.yaw - g.yaw).abs(),
+                steps,
+            }
+        };
+        let heuristic = |a: HeuristicShare, b: HeuristicShare| {
+            let d = a.distance + b.distance;
+            let turn = a.turn + b.turn;
+            let steps = a.steps + b.steps;
             let by_distance = (p.cost_per_metre * d + p.cost_per_step * steps).max(per_metre * d);
             let by_turning = (p.cost_per_step + p.cost_per_radian * p.max_step_yaw) * turn
                 / (2.0 * p.max_step_yaw);
@@ -228,7 +242,10 @@ impl FootstepSearch<'_> {
                 at_goal: near_goal(stance, &start[stance.index()]),
                 key: (stance, i64::MIN, 0, 0, false),
             });
-            let h = heuristic(stance, &start[stance.index()], &start[swing.index()]);
+            let h = heuristic(
+                foot_share(stance, &start[stance.index()]),
+                foot_share(swing, &start[swing.index()]),
+            );
             open.push(Open {
                 f: h,
                 g: 0.0,
@@ -253,10 +270,12 @@ impl FootstepSearch<'_> {
         };
 
         let mut expansions = 0usize;
+        let mut pops = 0usize;
         let mut best_partial: Option<(f64, usize)> = None;
         let mut rejections = Rejections::default();
         let mut depth_limited = false;
         let mut timed_out = false;
+        let mut out_of_expansions = false;
         let mut found: Option<usize> = None;
         let mut candidates: Vec<(FootPose, bool)> =
             Vec::with_capacity(steps_x.len() * widths.len() * yaws.len() + 1);
@@ -277,7 +296,9 @@ impl FootstepSearch<'_> {
             ..
         }) = open.pop()
         {
-            if started.elapsed().as_secs_f64() > p.time_budget {
+            pops += 1;
+            // The clock costs more than a pop: read it every 64th.
+            if pops % 64 == 0 && started.elapsed().as_secs_f64() > p.time_budget {
                 timed_out = true;
                 break;
             }
@@ -370,7 +391,7 @@ impl FootstepSearch<'_> {
                     at_goal,
                     key: c.key,
                 });
-                let h = heuristic(swing, &pose, &stance);
+                let h = heuristic(foot_share(swing, &pose), foot_share(swing.other(), &stance));
                 open.push(Open {
                     f: g_new + h,
                     g: g_new,
@@ -401,10 +422,15 @@ impl FootstepSearch<'_> {
                 depth_limited = true;
                 break;
             }
+            if expansions >= p.max_expansions {
+                out_of_expansions = true;
+                break;
+            }
             expansions += 1;
             let swing = n.side.other();
             let stance = n.pose;
 
+            let stance_share = foot_share(n.side, &stance);
             candidates.clear();
             let g_pose = goal[swing.index()];
             if check_reach(
@@ -465,7 +491,7 @@ impl FootstepSearch<'_> {
                     rejections.reach += 1;
                     continue;
                 }
-                let h = heuristic(swing, &cand, &stance);
+                let h = heuristic(foot_share(swing, &cand), stance_share);
                 pending.push(Candidate {
                     parent: ni,
                     pose: cand,
@@ -524,11 +550,19 @@ impl FootstepSearch<'_> {
                 steps.len()
             )
         };
-        let (status, reason) = if timed_out {
+        let (status, reason) = if out_of_expansions {
             (
                 PlanStatus::Timeout,
                 format!(
-                    "time budget {:.3} s used up; {partial}; {why}",
+                    "search budget of {} expansions (max_expansions) used up; {partial}; {why}",
+                    p.max_expansions
+                ),
+            )
+        } else if timed_out {
+            (
+                PlanStatus::Timeout,
+                format!(
+                    "wall-clock time budget (time_budget) of {:.3} s used up; {partial}; {why}",
                     p.time_budget
                 ),
             )

@@ -83,10 +83,15 @@ pub struct PlannerParameters {
     pub min_double_support_width: f64,
     /// Weighted A*: f = g + w h.
     pub heuristic_weight: f64,
-    /// Wall-clock limit for one request [s]. Ten randomly yawed line stones take up to
-    /// 2.5 s on an idle core (seeds 1 to 8 of `random-lines`), and in a session beside
-    /// another on two cores seed 2 ran out of 6 s. It stays below the launcher's 15 s
-    /// wait for a plan.
+    /// Search budget of one request, in node expansions. Counting expansions, not
+    /// seconds, makes a plan the same on a loaded machine as on an idle one: with a
+    /// 12 s wall-clock budget, two sessions side by side on two cores ran out on
+    /// `random-lines` seeds 2 and 17, which plan within 18 500 expansions. Seed 40 takes
+    /// 25 000, seed 9 77 000 (session 25); 50 000 take about 10 s on an idle core.
+    pub max_expansions: usize,
+    /// Wall-clock backstop for one request [s], for a machine too loaded to finish
+    /// `max_expansions` in reasonable time. It stays below the launcher's 35 s wait for
+    /// a plan.
     pub time_budget: f64,
     pub max_steps: usize,
     /// Lattice resolution of step positions [m] and yaws [rad].
@@ -140,7 +145,8 @@ impl Default for PlannerParameters {
             min_double_support_area: 0.015,
             min_double_support_width: 0.08,
             heuristic_weight: 3.0,
-            time_budget: 12.0,
+            max_expansions: 50_000,
+            time_budget: 30.0,
             max_steps: 60,
             position_resolution: 0.05,
             yaw_resolution: 0.2,
@@ -247,6 +253,9 @@ impl PlannerParameters {
                 "time_budget",
                 format!("{} s exceeds 60 s", self.time_budget),
             );
+        }
+        if self.max_expansions == 0 {
+            return bad("max_expansions", "must be at least 1".to_string());
         }
         if self.max_steps == 0 || self.max_steps > 1000 {
             return bad(

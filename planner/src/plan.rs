@@ -327,7 +327,7 @@ fn check_steps(
             },
         };
         if let Err(r) = check_reach(&current[stance_side.index()], s.side, &pose, params) {
-            reasons.push(r);
+            reasons.push(r.to_string());
         }
         if e.rejection.is_none() {
             if let Err(r) = double_support_ok(

@@ -7,61 +7,100 @@ use crate::foothold_expectation::{double_support_ok, Expectation};
 use crate::parameters::PlannerParameters;
 use crate::types::{FootPose, Side};
 
+/// The reach limit a step breaks, with the step's value and the limit, formatted only
+/// when shown: the search checks millions of candidates and needs only the verdict.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ReachError {
+    TooLong { dx: f64, limit: f64 },
+    TooFarBack { back: f64, limit: f64 },
+    TooWide { width: f64, limit: f64 },
+    TooNarrow { width: f64, limit: f64 },
+    TurnTooLarge { dyaw: f64, limit: f64 },
+    ToeInTooLarge { toe_in: f64, limit: f64 },
+    TooHigh { dz: f64, limit: f64 },
+}
+
+impl std::fmt::Display for ReachError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            ReachError::TooLong { dx, limit } => {
+                write!(f, "{dx:.2} m forward exceeds max_step_length {limit:.2} m")
+            }
+            ReachError::TooFarBack { back, limit } => {
+                write!(f, "{back:.2} m back exceeds max_step_back {limit:.2} m")
+            }
+            ReachError::TooWide { width, limit } => {
+                write!(f, "step width {width:.2} m exceeds max_step_width {limit:.2} m")
+            }
+            ReachError::TooNarrow { width, limit } => write!(
+                f,
+                "step width {width:.2} m is below min_step_width {limit:.2} m (feet would cross or collide)"
+            ),
+            ReachError::TurnTooLarge { dyaw, limit } => {
+                write!(f, "turn of {dyaw:.2} rad exceeds max_step_yaw {limit:.2} rad")
+            }
+            ReachError::ToeInTooLarge { toe_in, limit } => write!(
+                f,
+                "toe-in of {toe_in:.2} rad exceeds max_step_toe_in {limit:.2} rad"
+            ),
+            ReachError::TooHigh { dz, limit } => {
+                write!(f, "height change {dz:.2} m exceeds max_step_height {limit:.2} m")
+            }
+        }
+    }
+}
+
 /// Checks the step of `side` to `to` while the other foot stands at
-/// `stance`; gives the reason when it is out of reach.
+/// `stance`; gives the limit it breaks when it is out of reach.
 pub fn check_reach(
     stance: &FootPose,
     side: Side,
     to: &FootPose,
     p: &PlannerParameters,
-) -> Result<(), String> {
+) -> Result<(), ReachError> {
     let (dx, dy, dyaw) = stance.relative(to);
     let width = side.sign() * dy;
-    if dx > p.max_step_length + 1e-9 {
-        return Err(format!(
-            "{dx:.2} m forward exceeds max_step_length {:.2} m",
-            p.max_step_length
-        ));
-    }
-    if -dx > p.max_step_back + 1e-9 {
-        return Err(format!(
-            "{:.2} m back exceeds max_step_back {:.2} m",
-            -dx, p.max_step_back
-        ));
-    }
-    if width > p.max_step_width + 1e-9 {
-        return Err(format!(
-            "step width {width:.2} m exceeds max_step_width {:.2} m",
-            p.max_step_width
-        ));
-    }
-    if width < p.min_step_width - 1e-9 {
-        return Err(format!(
-            "step width {width:.2} m is below min_step_width {:.2} m (feet would cross or collide)",
-            p.min_step_width
-        ));
-    }
-    if dyaw.abs() > p.max_step_yaw + 1e-9 {
-        return Err(format!(
-            "turn of {dyaw:.2} rad exceeds max_step_yaw {:.2} rad",
-            p.max_step_yaw
-        ));
-    }
     let toe_in = -side.sign() * dyaw;
-    if toe_in > p.max_step_toe_in + 1e-9 {
-        return Err(format!(
-            "toe-in of {toe_in:.2} rad exceeds max_step_toe_in {:.2} rad",
-            p.max_step_toe_in
-        ));
-    }
     let dz = to.z - stance.z;
-    if dz.abs() > p.max_step_height + 1e-9 {
-        return Err(format!(
-            "height change {dz:.2} m exceeds max_step_height {:.2} m",
-            p.max_step_height
-        ));
+    let eps = 1e-9;
+    if dx > p.max_step_length + eps {
+        Err(ReachError::TooLong {
+            dx,
+            limit: p.max_step_length,
+        })
+    } else if -dx > p.max_step_back + eps {
+        Err(ReachError::TooFarBack {
+            back: -dx,
+            limit: p.max_step_back,
+        })
+    } else if width > p.max_step_width + eps {
+        Err(ReachError::TooWide {
+            width,
+            limit: p.max_step_width,
+        })
+    } else if width < p.min_step_width - eps {
+        Err(ReachError::TooNarrow {
+            width,
+            limit: p.min_step_width,
+        })
+    } else if dyaw.abs() > p.max_step_yaw + eps {
+        Err(ReachError::TurnTooLarge {
+            dyaw,
+            limit: p.max_step_yaw,
+        })
+    } else if toe_in > p.max_step_toe_in + eps {
+        Err(ReachError::ToeInTooLarge {
+            toe_in,
+            limit: p.max_step_toe_in,
+        })
+    } else if dz.abs() > p.max_step_height + eps {
+        Err(ReachError::TooHigh {
+            dz,
+            limit: p.max_step_height,
+        })
+    } else {
+        Ok(())
     }
-    Ok(())
 }
 
 /// Why a step does not fit its double support.
@@ -122,7 +161,7 @@ mod tests {
         for (stance, side) in [(stance_right, Side::Left), (stance_left, Side::Right)] {
             let inward = |a: f64| check_reach(&stance, side, &turned(&stance, side, a), &p);
             assert!(inward(p.max_step_toe_in - 0.01).is_ok(), "{side:?}");
-            let err = inward(p.max_step_toe_in + 0.01).unwrap_err();
+            let err = inward(p.max_step_toe_in + 0.01).unwrap_err().to_string();
             assert!(err.contains("max_step_toe_in"), "{side:?}: {err}");
             // turning out as far as max_step_yaw is fine
             assert!(inward(-(p.max_step_yaw - 0.01)).is_ok(), "{side:?}");

@@ -184,6 +184,51 @@ fn an_exhausted_time_budget_gives_the_best_partial_plan() {
     assert!(p.steps.iter().all(|st| st.feasible));
 }
 
+/// The search budget counts expansions, so a plan does not depend on how fast the
+/// machine is: two runs, one beside two busy threads, stop at the same node with the
+/// same partial plan.
+#[test]
+fn an_exhausted_expansion_budget_gives_the_same_partial_plan_under_load() {
+    let s = scenario::embedded("random-lines").unwrap();
+    let req = request_for_scenario(&s, 1).unwrap();
+    let params = PlannerParameters {
+        max_expansions: 300,
+        ..Default::default()
+    };
+    let terrain = s.geometry();
+    let idle = plan(&req, &terrain, &params);
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let hogs: Vec<_> = (0..2)
+        .map(|_| {
+            let stop = stop.clone();
+            std::thread::spawn(move || {
+                let mut x = 0u64;
+                while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+                }
+            })
+        })
+        .collect();
+    let loaded = plan(&req, &terrain, &params);
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    for h in hogs {
+        h.join().unwrap();
+    }
+    for p in [&idle, &loaded] {
+        assert_eq!(p.status, PlanStatus::Timeout, "{}", p.reason);
+        assert!(p.reason.contains("max_expansions"), "{}", p.reason);
+        assert_eq!(p.expansions, 300);
+        assert!(!p.steps.is_empty() && p.steps.iter().all(|st| st.feasible));
+    }
+    let poses = |p: &planner::Plan| {
+        p.steps
+            .iter()
+            .map(|st| (st.side, st.pose))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(poses(&idle), poses(&loaded));
+}
+
 #[test]
 fn max_steps_gives_a_partial_plan_that_gets_closer() {
     // One step fewer than the full plan of `lines` takes.

@@ -205,11 +205,27 @@ impl TerrainBox {
             return crate::polygon::convex_overlap(footprint, &self.outline_xy)
                 .then_some(self.aabb_max.z);
         }
+        let (lo, hi) = bounds(footprint);
+        if hi[0] < self.aabb_min.x
+            || lo[0] > self.aabb_max.x
+            || hi[1] < self.aabb_min.y
+            || lo[1] > self.aabb_max.y
+        {
+            return None;
+        }
         let mut best: Option<f64> = None;
         let n = footprint.len();
         let mut buf_a = [Point3::origin(); CLIP_CAP];
         let mut buf_b = [Point3::origin(); CLIP_CAP];
         for face in &BOX_FACES {
+            // A face wholly below the best height found cannot raise it.
+            let face_top = face
+                .iter()
+                .map(|&i| self.vertices[i].z)
+                .fold(f64::NEG_INFINITY, f64::max);
+            if best.is_some_and(|b| face_top <= b) {
+                continue;
+            }
             let mut len = 4;
             for (k, &i) in face.iter().enumerate() {
                 buf_a[k] = self.vertices[i];

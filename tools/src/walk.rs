@@ -63,7 +63,9 @@ impl WalkSettings {
         WalkSettings {
             goal,
             settle: Duration::from_secs(2),
-            plan_timeout: Duration::from_secs(15),
+            // Above the planner's 30 s wall-clock backstop: a loaded machine
+            // still gets its answer, timeout or plan.
+            plan_timeout: Duration::from_secs(35),
             plan_attempts: 2,
             accept_timeout: Duration::from_secs(10),
             time_limit_s,

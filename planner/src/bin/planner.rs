@@ -32,6 +32,10 @@ struct Args {
     /// shortfall (default 0, off); 1 costs a 10 cm line half a step. It slows the search.
     #[arg(long)]
     short_line_cost: Option<f64>,
+    /// Search budget per request, in node expansions (default 50000): the same plan
+    /// whatever the machine's load. A 30 s wall-clock backstop still applies.
+    #[arg(long)]
+    max_expansions: Option<usize>,
 }
 
 enum Inbound {
@@ -58,9 +62,12 @@ fn main() -> anyhow::Result<()> {
     if let Some(c) = args.short_line_cost {
         defaults.cost_short_line = c;
     }
-    defaults
-        .validate()
-        .context("the planner's --swing-time, --poor-stance-swing-time or --short-line-cost")?;
+    if let Some(n) = args.max_expansions {
+        defaults.max_expansions = n;
+    }
+    defaults.validate().context(
+        "the planner's --swing-time, --poor-stance-swing-time, --short-line-cost or --max-expansions",
+    )?;
     let mut lcm = lcm::Lcm::new(args.lcm_url.as_deref()).context("opening LCM")?;
     let (tx, rx) = mpsc::channel::<Inbound>();
     let tx_map = tx.clone();
