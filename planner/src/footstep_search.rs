@@ -298,7 +298,7 @@ impl FootstepSearch<'_> {
         {
             pops += 1;
             // The clock costs more than a pop: read it every 64th.
-            if pops % 64 == 0 && started.elapsed().as_secs_f64() > p.time_budget {
+            if pops.is_multiple_of(64) && started.elapsed().as_secs_f64() > p.time_budget {
                 timed_out = true;
                 break;
             }
