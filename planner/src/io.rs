@@ -11,8 +11,9 @@
 //!
 //! A request that cannot be decoded is answered with STATUS_BAD_REQUEST
 //! and request_id -1. A request for the map's terrain before any
-//! TERRAIN_MAP arrived is answered with STATUS_BAD_REQUEST. The map never
-//! goes stale: the planner plans on the last one it got, and says which.
+//! TERRAIN_MAP arrived is held for the first map, at most [`MAP_WAIT`],
+//! and then answered with STATUS_BAD_REQUEST. The map never goes stale:
+//! the planner plans on the last one it got, and says which.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -38,6 +39,12 @@ pub const PROCESS_STATUS: &str = "PROCESS_STATUS";
 pub const STATUS_PERIOD: f64 = 1.0;
 /// The process name in PROCESS_STATUS.
 pub const PROCESS_NAME: &str = "planner";
+/// How long a request for the map's terrain waits for the first TERRAIN_MAP [s]: a
+/// session's first request can come before the planner has heard the sim's first map
+/// (the walk test once got "no TERRAIN_MAP received yet" so).
+pub const MAP_WAIT: f64 = 3.0;
+/// At most this many requests wait for a map; more are answered at once.
+pub const MAX_HELD_REQUESTS: usize = 16;
 
 /// Parameters from a message: a field of 0 means the one in `defaults`; negative or
 /// non-finite values are errors naming the field.
@@ -266,11 +273,20 @@ pub struct Counters {
     pub bad_maps: u64,
 }
 
+/// A request for the map's terrain that came before any map.
+struct HeldRequest {
+    bytes: Vec<u8>,
+    utime: i64,
+    /// Wall time it came [s].
+    since: f64,
+}
+
 /// The planner's step core: the latest map, and one answer per request.
 pub struct PlannerNode {
     /// What a request's parameters of 0 stand for.
     defaults: PlannerParameters,
     map: Option<(i64, TerrainGeometry, FootholdPrior)>,
+    held: Vec<HeldRequest>,
     next_plan_id: i64,
     pub counters: Counters,
     last_message: String,
@@ -292,6 +308,7 @@ impl PlannerNode {
         PlannerNode {
             defaults,
             map: None,
+            held: Vec::new(),
             next_plan_id: 1,
             counters: Counters::default(),
             last_message: "waiting for requests".into(),
@@ -322,7 +339,39 @@ impl PlannerNode {
         self.map.as_ref().map(|(id, _, _)| *id)
     }
 
-    /// Answers one FOOTSTEP_PLAN_REQUEST. Never panics: malformed input and
+    /// Takes a FOOTSTEP_PLAN_REQUEST that came at wall time `now` [s] and answers it, or
+    /// holds it (no answer yet) when it asks for the map's terrain before any map came:
+    /// [`PlannerNode::due_answers`] answers it once a map is in, or after [`MAP_WAIT`].
+    pub fn take_request(&mut self, bytes: &[u8], utime: i64, now: f64) -> Option<footstep_plan_t> {
+        let wants_map = footstep_plan_request_t::decode(bytes)
+            .is_ok_and(|m| m.terrain_source == footstep_plan_request_t::TERRAIN_FROM_MAP);
+        if wants_map && self.map.is_none() && self.held.len() < MAX_HELD_REQUESTS {
+            self.held.push(HeldRequest {
+                bytes: bytes.to_vec(),
+                utime,
+                since: now,
+            });
+            self.last_message = format!("{} requests wait for a TERRAIN_MAP", self.held.len());
+            return None;
+        }
+        Some(self.on_request(bytes, utime))
+    }
+
+    /// The answers to held requests that are due at wall time `now` [s]: all of them once
+    /// a map is in, and those that have waited [`MAP_WAIT`] without one.
+    pub fn due_answers(&mut self, now: f64) -> Vec<footstep_plan_t> {
+        let mut answers = Vec::new();
+        for h in std::mem::take(&mut self.held) {
+            if self.map.is_some() || now - h.since >= MAP_WAIT {
+                answers.push(self.on_request(&h.bytes, h.utime));
+            } else {
+                self.held.push(h);
+            }
+        }
+        answers
+    }
+
+    /// Answers one FOOTSTEP_PLAN_REQUEST at once. Never panics: malformed input and
     /// even an internal failure give a plan with a failure status and reason.
     /// The plan carries the request's `utime` (the operator's sim time), so the
     /// controller judges its age on the robot's clock; `utime` is the fallback for
@@ -430,16 +479,17 @@ impl PlannerNode {
                     request.foothold_prior = *prior;
                     t
                 }
-                None => {
-                    return (
-                        m.request_id,
-                        Plan::failure(
-                            PlanStatus::BadRequest,
-                            "no TERRAIN_MAP received yet; send one or put the terrain inline",
-                            request.start_feet,
+                None => return (
+                    m.request_id,
+                    Plan::failure(
+                        PlanStatus::BadRequest,
+                        format!(
+                            "no TERRAIN_MAP received (a held request waits up to {MAP_WAIT} s); \
+                                 send one or put the terrain inline"
                         ),
-                    )
-                }
+                        request.start_feet,
+                    ),
+                ),
             },
             other => {
                 return (

@@ -6,7 +6,7 @@ use lcmtypes::foothold::{
     foothold_t, footstep_plan_request_t, footstep_plan_t, footstep_t, terrain_map_t,
 };
 use lcmtypes::Message;
-use planner::io::{foot_to_msg, parameters_to_msg, PlannerNode};
+use planner::io::{foot_to_msg, parameters_to_msg, PlannerNode, MAP_WAIT, MAX_HELD_REQUESTS};
 use planner::{
     plan, request_for_scenario, FootPose, OperatorStep, PlanStatus, PlannerParameters, Side, Task,
 };
@@ -182,6 +182,59 @@ fn an_exhausted_time_budget_gives_the_best_partial_plan() {
     assert!(p.planning_time < 0.05, "{}", p.planning_time);
     // The partial steps are as good as a full plan's: all feasible.
     assert!(p.steps.iter().all(|st| st.feasible));
+}
+
+/// A request for the map's terrain that comes before any map waits for the first one (a
+/// session's first request can beat the sim's first map to the planner), and is answered
+/// with the reason once it has waited `MAP_WAIT` without one. Waiting is bounded in count
+/// too, and requests that need no map are answered at once meanwhile.
+#[test]
+fn a_request_before_any_map_waits_for_the_map_a_bounded_time() {
+    let mut node = PlannerNode::new();
+    let mut on_map = request("flat", [1.0, 0.0, 0.0]);
+    on_map.terrain_source = footstep_plan_request_t::TERRAIN_FROM_MAP;
+    let bytes = on_map.encode().unwrap();
+    assert!(node.take_request(&bytes, 5, 10.0).is_none(), "held");
+    let inline = request("flat", [1.0, 0.0, 0.0]).encode().unwrap();
+    let p = node
+        .take_request(&inline, 6, 10.5)
+        .expect("inline terrain needs no map");
+    assert_eq!(p.status, footstep_plan_t::STATUS_OK, "{}", p.reason);
+    assert!(
+        node.due_answers(10.0 + 0.9 * MAP_WAIT).is_empty(),
+        "still waiting"
+    );
+    let s = scenario::embedded("flat").unwrap();
+    node.on_terrain_map(&to_terrain_map(&s.terrain, 0, 9).encode().unwrap())
+        .unwrap();
+    let answers = node.due_answers(10.0 + 0.95 * MAP_WAIT);
+    assert_eq!(answers.len(), 1);
+    assert_eq!(
+        answers[0].status,
+        footstep_plan_t::STATUS_OK,
+        "{}",
+        answers[0].reason
+    );
+    assert_eq!((answers[0].request_id, answers[0].utime), (42, 0));
+    assert!(node.due_answers(100.0).is_empty(), "answered once");
+
+    // No map ever: answered with the reason after MAP_WAIT.
+    let mut node = PlannerNode::new();
+    for _ in 0..MAX_HELD_REQUESTS {
+        assert!(node.take_request(&bytes, 0, 1.0).is_none());
+    }
+    let overflow = node.take_request(&bytes, 0, 1.0).expect("no more are held");
+    assert_failure(
+        &overflow,
+        footstep_plan_t::STATUS_BAD_REQUEST,
+        "terrain_map",
+    );
+    assert!(node.due_answers(1.0 + 0.99 * MAP_WAIT).is_empty());
+    let late = node.due_answers(1.0 + MAP_WAIT);
+    assert_eq!(late.len(), MAX_HELD_REQUESTS);
+    for p in &late {
+        assert_failure(p, footstep_plan_t::STATUS_BAD_REQUEST, "terrain_map");
+    }
 }
 
 /// The search budget counts expansions, so a plan does not depend on how fast the

@@ -134,12 +134,6 @@ fn planner_process_answers_every_request_over_lcm_and_keeps_serving() {
             footstep_plan_t::STATUS_START_OFF_TERRAIN,
             "empty",
         ),
-        (
-            request("flat", 4, [1.0, 0.0, 0.0], false).encode().unwrap(),
-            4,
-            footstep_plan_t::STATUS_BAD_REQUEST,
-            "terrain_map",
-        ),
     ];
     for (payload, id, status, words) in &cases {
         let sent = Instant::now();
@@ -181,7 +175,20 @@ fn planner_process_answers_every_request_over_lcm_and_keeps_serving() {
             >= 4
     );
 
-    // A TERRAIN_MAP arrives; a request on the map's terrain then plans on it.
+    // A request on the map's terrain before any map is held for the map, not refused.
+    lcm.publish(
+        FOOTSTEP_PLAN_REQUEST,
+        &request("lines", 4, [2.85, 0.0, 0.0], false),
+    )
+    .unwrap();
+    assert!(
+        wait_for(&mut lcm, &plans, Duration::from_secs(1), |p| p.request_id
+            == 4)
+        .is_none(),
+        "a request for the map's terrain was answered before any map"
+    );
+
+    // A TERRAIN_MAP arrives: the held request plans on it, and so does a new one.
     let s = scenario::embedded("lines").unwrap();
     let map = to_terrain_map(&s.terrain, 0, 77);
     let mut got_map = None;
@@ -195,6 +202,11 @@ fn planner_process_answers_every_request_over_lcm_and_keeps_serving() {
         }
     }
     let hb = got_map.expect("the planner reports map 77");
+    let held = wait_for(&mut lcm, &plans, Duration::from_secs(5), |p| {
+        p.request_id == 4
+    })
+    .expect("an answer to the held request once the map came");
+    assert_eq!(held.status, footstep_plan_t::STATUS_OK, "{}", held.reason);
     assert_eq!(hb.health, process_status_t::HEALTH_OK);
     assert!(
         hb.decode_errors >= 2,

@@ -49,6 +49,21 @@ fn wall_us() -> i64 {
         .map_or(0, |d| d.as_micros() as i64)
 }
 
+/// Publishes an answer and logs it.
+fn send_plan(lcm: &lcm::Lcm, plan: &lcmtypes::foothold::footstep_plan_t) {
+    eprintln!(
+        "planner: request {} -> status {} ({} steps, {:.1} ms) {}",
+        plan.request_id,
+        plan.status,
+        plan.num_steps,
+        plan.planning_time * 1e3,
+        plan.reason
+    );
+    if let Err(e) = lcm.publish(io::FOOTSTEP_PLAN_RESPONSE, plan) {
+        eprintln!("planner: cannot publish the plan: {e}");
+    }
+}
+
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     let mut defaults = planner::PlannerParameters::default();
@@ -102,20 +117,15 @@ fn main() -> anyhow::Result<()> {
                     }
                 }
                 Inbound::Request(bytes) => {
-                    let plan = node.on_request(&bytes, wall_us());
-                    eprintln!(
-                        "planner: request {} -> status {} ({} steps, {:.1} ms) {}",
-                        plan.request_id,
-                        plan.status,
-                        plan.num_steps,
-                        plan.planning_time * 1e3,
-                        plan.reason
-                    );
-                    if let Err(e) = lcm.publish(io::FOOTSTEP_PLAN_RESPONSE, &plan) {
-                        eprintln!("planner: cannot publish the plan: {e}");
+                    let now = started.elapsed().as_secs_f64();
+                    if let Some(plan) = node.take_request(&bytes, wall_us(), now) {
+                        send_plan(&lcm, &plan);
                     }
                 }
             }
+        }
+        for plan in node.due_answers(started.elapsed().as_secs_f64()) {
+            send_plan(&lcm, &plan);
         }
         let since = last_status.elapsed().as_secs_f64();
         if since >= io::STATUS_PERIOD {
