@@ -123,17 +123,24 @@ fn hinge_from_ankle(region: &SupportRegion) -> Option<Point2> {
 }
 
 /// How far along a line foothold its nearer end stops short of the point beside the
-/// ankle (0 when the line passes beside the ankle); `None` for other kinds.
+/// ankle; negative when the line passes beside the ankle, by how far it reaches past
+/// that point on its shorter side. `None` for other kinds.
 fn line_end_gap(region: &SupportRegion) -> Option<f64> {
     if region.kind != FootholdKind::Line {
         return None;
     }
     let [a, b] = region.line_sole?;
-    if (b[0] - a[0]).hypot(b[1] - a[1]) < 1e-9 {
+    let length = (b[0] - a[0]).hypot(b[1] - a[1]);
+    if length < 1e-9 {
         return Some(a[0].hypot(a[1]));
     }
     let (foot, on_segment) = beside_the_ankle(a, b);
-    Some((foot[0] - on_segment[0]).hypot(foot[1] - on_segment[1]))
+    let short = (foot[0] - on_segment[0]).hypot(foot[1] - on_segment[1]);
+    if short > 0.0 {
+        return Some(short);
+    }
+    let from = |p: Point2| (p[0] - foot[0]).hypot(p[1] - foot[1]);
+    Some(-from(a).min(from(b)))
 }
 
 /// Where the ankle (the sole origin) projects onto the line through `a` and `b`, and the
@@ -305,4 +312,49 @@ pub fn double_support_ok(
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(a: Point2, b: Point2) -> SupportRegion {
+        let mut r = support_region_of_nothing();
+        r.kind = FootholdKind::Line;
+        r.line_sole = Some([a, b]);
+        r
+    }
+
+    fn support_region_of_nothing() -> SupportRegion {
+        SupportRegion {
+            sole_z: 0.0,
+            kind: FootholdKind::Empty,
+            polygon_sole: Vec::new(),
+            line_sole: None,
+            area: 0.0,
+            length: 0.0,
+            width: 0.0,
+            objects: Vec::new(),
+            pieces: Vec::new(),
+        }
+    }
+
+    /// The gap is signed: positive where a line ends short of the point beside the ankle
+    /// (the sole origin), negative by how far it reaches past that point on its shorter
+    /// side, whichever way the line runs.
+    #[test]
+    fn a_line_end_gap_is_signed_by_whether_the_line_passes_beside_the_ankle() {
+        let gap = |a, b| line_end_gap(&line(a, b)).unwrap();
+        // all ahead of the ankle, from 2 cm on (seed 30 of `random-lines` rolled off one)
+        assert!((gap([0.02, 0.0], [0.13, 0.0]) - 0.02).abs() < 1e-12);
+        assert!((gap([0.13, 0.0], [0.02, 0.0]) - 0.02).abs() < 1e-12);
+        // 3 cm behind to 10 cm ahead, 5 mm to the side: it reaches 3 cm past
+        assert!((gap([-0.03, 0.005], [0.10, 0.005]) + 0.03).abs() < 1e-12);
+        // oblique: the ankle projects 2 cm behind the end nearer it
+        let d = [0.8, 0.6];
+        let a = [0.02 * d[0], 0.02 * d[1]];
+        let b = [0.12 * d[0], 0.12 * d[1]];
+        assert!((gap(a, b) - 0.02).abs() < 1e-12);
+        assert!(line_end_gap(&support_region_of_nothing()).is_none());
+    }
 }

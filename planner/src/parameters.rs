@@ -65,11 +65,16 @@ pub struct PlannerParameters {
     /// once the sole has slid to centre it [m]: with this model's ankle roll (45 N m) a
     /// foot carrying the weight 2.5 cm beside a line rolled off it at the next lift-off.
     pub max_hinge_ankle_offset: f64,
-    /// The farthest a line foothold may end short of the ankle, along the line [m]: the
+    /// The farthest a line foothold may end short of the point beside the ankle, along
+    /// the line [m]; negative, how far it must reach past that point on both sides. The
     /// search judges a line by where its extension passes the ankle, and stones ending
     /// under the toe (the line from 4.8 cm ahead of the ankle) or the heel saturated the
-    /// ankle pitch or roll as the foot took the weight (`random-lines`). The ankle pitch
-    /// (92 N m) carries the whole weight 4.4 cm ahead of the ankle at most.
+    /// ankle pitch or roll as the foot took the weight (`random-lines`). At 3 cm, lines
+    /// under the front half of the sole only, from 1.3 and 2.9 cm ahead of the ankle,
+    /// left the ICP behind the support at touchdown, so exploration was skipped, and the
+    /// foot rolled 16 to 26 degrees off the line in the next single support (seeds 30
+    /// and 38, session 25). At 0, 49 of seeds 1 to 50 plan (48 at 3 cm: seed 6 plans
+    /// now); at -2 cm only 38 do.
     pub max_line_end_gap: f64,
     /// How far inside a partial foothold the ankle (the sole origin) must be [m]: with the
     /// heel alone on a platform's rim (the ankle 4 cm past it) the ICP reached the
@@ -140,7 +145,7 @@ impl Default for PlannerParameters {
             min_line_length: 0.08,
             allow_points: true,
             max_hinge_ankle_offset: 0.01,
-            max_line_end_gap: 0.03,
+            max_line_end_gap: 0.0,
             min_partial_ankle_margin: 0.0,
             min_double_support_area: 0.015,
             min_double_support_width: 0.08,
@@ -196,9 +201,8 @@ impl PlannerParameters {
                 return bad(name, format!("must be positive and finite, got {v}"));
             }
         }
-        let non_negative: [(&'static str, f64); 12] = [
+        let non_negative: [(&'static str, f64); 11] = [
             ("max_step_back", self.max_step_back),
-            ("max_line_end_gap", self.max_line_end_gap),
             ("min_partial_ankle_margin", self.min_partial_ankle_margin),
             ("min_double_support_area", self.min_double_support_area),
             ("min_double_support_width", self.min_double_support_width),
@@ -252,6 +256,15 @@ impl PlannerParameters {
             return bad(
                 "time_budget",
                 format!("{} s exceeds 60 s", self.time_budget),
+            );
+        }
+        if !(self.max_line_end_gap.is_finite() && self.max_line_end_gap >= -0.1) {
+            return bad(
+                "max_line_end_gap",
+                format!(
+                    "must be finite and at least -0.1 m (a line reaching 10 cm past the ankle), got {}",
+                    self.max_line_end_gap
+                ),
             );
         }
         if self.max_expansions == 0 {

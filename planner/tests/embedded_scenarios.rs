@@ -191,12 +191,14 @@ fn check_step_against_truth(
                 from_ankle <= 0.01 + 1e-9,
                 "{name} step {i}: the edge passes {from_ankle} m from the ankle"
             );
-            // and the edge reaches beside the ankle, or ends at most max_line_end_gap short
+            // and the edge ends at most max_line_end_gap short of the point beside the
+            // ankle (a negative gap: it reaches that far past it on both sides), to
+            // within the 5 mm the edge itself is allowed
             let len = dx.hypot(dy);
             let along = -(p[0] * dx + p[1] * dy) / len;
-            let short = (-along).max(along - len).max(0.0);
+            let short = -along.min(len - along);
             assert!(
-                short <= PlannerParameters::default().max_line_end_gap + 1e-9,
+                short <= PlannerParameters::default().max_line_end_gap + 0.005,
                 "{name} step {i}: the edge ends {short} m short of the ankle"
             );
         }
