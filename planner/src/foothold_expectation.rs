@@ -4,8 +4,8 @@
 
 use scenario::polygon::{self, Point2};
 use scenario::{
-    support_region, FootholdKind, SolePose2, SoleShape, SupportRegion, SupportScratch,
-    TerrainGeometry,
+    highest_near, support_region, FootholdKind, SolePose2, SoleShape, SupportRegion,
+    SupportScratch, TerrainGeometry,
 };
 
 use crate::parameters::PlannerParameters;
@@ -88,6 +88,21 @@ pub fn expect_foothold(
             }
         }
     }
+    if e.rejection.is_none() && params.obstacle_clearance > 0.0 {
+        let at = e.snapped.unwrap_or(*pose);
+        let near = highest_near(terrain, sole, &at, params.obstacle_clearance, scratch);
+        if let Some((z, object)) = near {
+            let rise = z - e.region.sole_z;
+            if rise > OBSTACLE_RISE_TOLERANCE {
+                e.rejection = Some(format!(
+                    "object {object} rises {:.1} cm above the sole within obstacle_clearance \
+                     {:.1} cm of the foot",
+                    rise * 100.0,
+                    params.obstacle_clearance * 100.0
+                ));
+            }
+        }
+    }
     if e.rejection.is_none() {
         if let Some(h) = hinge_from_ankle(&e.region) {
             let off = h[0].hypot(h[1]);
@@ -103,6 +118,10 @@ pub fn expect_foothold(
     }
     e
 }
+
+/// How far terrain near the foot may rise above the sole plane (`obstacle_clearance`) [m]:
+/// a swing's first few millimetres of lift clear it.
+pub const OBSTACLE_RISE_TOLERANCE: f64 = 0.005;
 
 /// A slide of the sole shorter than this is not worth a second look [m].
 const HINGE_SNAP_TOLERANCE: f64 = 0.002;
@@ -317,6 +336,49 @@ pub fn double_support_ok(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use scenario::{ObjectKind, TerrainObject};
+
+    fn block(center: [f64; 3], size: [f64; 3]) -> TerrainObject {
+        TerrainObject {
+            name: "block".to_string(),
+            kind: ObjectKind::Box,
+            center,
+            rpy: [0.0; 3],
+            size,
+        }
+    }
+
+    /// A flat platform (top at z = 0) with a block 1.6 cm higher whose back face stands
+    /// `gap` ahead of the toe (the footprint ends at sole x = 0.1725), as on `random-lines`
+    /// seed 11.
+    fn expect_before_block(gap: f64, rise: f64) -> Expectation {
+        let toe = 0.1725;
+        let terrain = TerrainGeometry::new(&[
+            block([0.0, 0.0, -0.25], [1.0, 1.0, 0.5]),
+            block([toe + gap + 0.1, 0.0, rise - 0.1], [0.2, 0.2, 0.2]),
+        ]);
+        let pose = SolePose2::new(0.0, 0.0, 0.0);
+        let params = PlannerParameters::default();
+        let mut scratch = SupportScratch::default();
+        expect_foothold(&terrain, &SoleShape::atlas(), &pose, &params, &mut scratch)
+    }
+
+    #[test]
+    fn a_higher_object_within_the_obstacle_clearance_refuses_the_foothold() {
+        let clearance = PlannerParameters::default().obstacle_clearance;
+        let near = expect_before_block(0.008, 0.016);
+        assert_eq!(near.region.kind, FootholdKind::Full);
+        let why = near
+            .rejection
+            .expect("a block 8 mm ahead of the toe is refused");
+        assert!(why.contains("obstacle_clearance"), "{why}");
+        // beyond the clearance, or no higher than the tolerance: accepted
+        let far = expect_before_block(clearance + 0.005, 0.016);
+        assert!(far.rejection.is_none(), "{:?}", far.rejection);
+        let low = expect_before_block(0.008, OBSTACLE_RISE_TOLERANCE - 0.001);
+        assert!(low.rejection.is_none(), "{:?}", low.rejection);
+    }
 
     fn line(a: Point2, b: Point2) -> SupportRegion {
         let mut r = support_region_of_nothing();

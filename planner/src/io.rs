@@ -479,17 +479,19 @@ impl PlannerNode {
                     request.foothold_prior = *prior;
                     t
                 }
-                None => return (
-                    m.request_id,
-                    Plan::failure(
-                        PlanStatus::BadRequest,
-                        format!(
+                None => {
+                    return (
+                        m.request_id,
+                        Plan::failure(
+                            PlanStatus::BadRequest,
+                            format!(
                             "no TERRAIN_MAP received (a held request waits up to {MAP_WAIT} s); \
                                  send one or put the terrain inline"
                         ),
-                        request.start_feet,
-                    ),
-                ),
+                            request.start_feet,
+                        ),
+                    )
+                }
             },
             other => {
                 return (

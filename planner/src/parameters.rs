@@ -76,6 +76,17 @@ pub struct PlannerParameters {
     /// and 38, session 25). At 0, 49 of seeds 1 to 50 plan (48 at 3 cm: seed 6 plans
     /// now); at -2 cm only 38 do.
     pub max_line_end_gap: f64,
+    /// Terrain within this distance of the sole's footprint may not rise more than
+    /// `OBSTACLE_RISE_TOLERANCE` (5 mm) above the sole plane [m]. On `random-lines`
+    /// (session 26) a toe 8 mm short of the next stone's end, 1.6 cm higher, caught on it
+    /// as the swing began and the foot pitched 52° about it (seed 11); a heel 7.5 mm from
+    /// the last stone's end, over the end platform's rim, landed on that stone 1.4 cm
+    /// short of its target, the foot pitched 17° toe-down, and rolled off (seed 19).
+    /// At 2 cm and at 3 cm 47 of seeds 1 to 50 plan within 50 000 expansions (seed 45
+    /// needs 63 000, seed 6 more than 150 000; without it 49 plan), 48 within 80 000;
+    /// 3 cm also moves the first step onto `lines` off the start platform's middle (its
+    /// toe 2.75 cm from the first block).
+    pub obstacle_clearance: f64,
     /// How far inside a partial foothold the ankle (the sole origin) must be [m]: with the
     /// heel alone on a platform's rim (the ankle 4 cm past it) the ICP reached the
     /// support's edge as the other foot lifted (`random-lines`). 2 cm made the plan onto
@@ -92,7 +103,8 @@ pub struct PlannerParameters {
     /// seconds, makes a plan the same on a loaded machine as on an idle one: with a
     /// 12 s wall-clock budget, two sessions side by side on two cores ran out on
     /// `random-lines` seeds 2 and 17, which plan within 18 500 expansions. Seed 40 takes
-    /// 25 000, seed 9 77 000 (session 25); 50 000 take about 10 s on an idle core.
+    /// 25 000, seed 9 77 000 (session 25). With `obstacle_clearance` seed 45 takes
+    /// 63 000 (session 26); 80 000 take 10 to 13 s on an idle core (seeds 6 and 9).
     pub max_expansions: usize,
     /// Wall-clock backstop for one request [s], for a machine too loaded to finish
     /// `max_expansions` in reasonable time. It stays below the launcher's 35 s wait for
@@ -146,11 +158,12 @@ impl Default for PlannerParameters {
             allow_points: true,
             max_hinge_ankle_offset: 0.01,
             max_line_end_gap: 0.0,
+            obstacle_clearance: 0.02,
             min_partial_ankle_margin: 0.0,
             min_double_support_area: 0.015,
             min_double_support_width: 0.08,
             heuristic_weight: 3.0,
-            max_expansions: 50_000,
+            max_expansions: 80_000,
             time_budget: 30.0,
             max_steps: 60,
             position_resolution: 0.05,
@@ -265,6 +278,13 @@ impl PlannerParameters {
                     "must be finite and at least -0.1 m (a line reaching 10 cm past the ankle), got {}",
                     self.max_line_end_gap
                 ),
+            );
+        }
+        if !(self.obstacle_clearance.is_finite() && (0.0..=0.1).contains(&self.obstacle_clearance))
+        {
+            return bad(
+                "obstacle_clearance",
+                format!("must be within 0..0.1 m, got {}", self.obstacle_clearance),
             );
         }
         if self.max_expansions == 0 {

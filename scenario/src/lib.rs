@@ -28,7 +28,7 @@ pub use model::{
     Channel, FootholdPrior, Goal, MapError, PlanHints, Push, RobotStart, Scenario, SensorNoise,
 };
 pub use support_region::{
-    support_confidence, support_region, support_region_at, FootholdKind, SolePose2, SoleShape,
-    SupportPiece, SupportRegion, SupportScratch, SupportSettings,
+    highest_near, support_confidence, support_region, support_region_at, FootholdKind, SolePose2,
+    SoleShape, SupportPiece, SupportRegion, SupportScratch, SupportSettings,
 };
 pub use terrain::{ObjectKind, TerrainBox, TerrainGeometry, TerrainObject};

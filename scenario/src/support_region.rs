@@ -239,6 +239,22 @@ pub fn support_region(
     }
 }
 
+/// The highest terrain within `clearance` of the sole's footprint at `pose` (the footprint
+/// grown by that much), with the object it belongs to; `None` over a gap. What rises above
+/// the sole plane there is what a swing lifting off, or a landing a little off its target,
+/// meets.
+pub fn highest_near(
+    terrain: &TerrainGeometry,
+    sole: &SoleShape,
+    pose: &SolePose2,
+    clearance: f64,
+    scratch: &mut SupportScratch,
+) -> Option<(f64, usize)> {
+    let footprint = sole_to_world(pose, &sole.footprint_sole);
+    let grown = polygon::grow_convex(&footprint, clearance);
+    terrain.max_height_under(&grown, &mut scratch.candidates)
+}
+
 /// The support region of the flat sole at `pose` with its plane at height `sole_z`.
 pub fn support_region_at(
     terrain: &TerrainGeometry,

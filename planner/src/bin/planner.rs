@@ -32,7 +32,7 @@ struct Args {
     /// shortfall (default 0, off); 1 costs a 10 cm line half a step. It slows the search.
     #[arg(long)]
     short_line_cost: Option<f64>,
-    /// Search budget per request, in node expansions (default 50000): the same plan
+    /// Search budget per request, in node expansions (default 80000): the same plan
     /// whatever the machine's load. A 30 s wall-clock backstop still applies.
     #[arg(long)]
     max_expansions: Option<usize>,
