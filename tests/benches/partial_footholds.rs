@@ -244,6 +244,18 @@ fn run_one(row: &Row, run: usize, port: u16, opts: &Options) -> Result<Outcome> 
 /// A row's (run, outcome) pairs.
 type RowResults = Vec<(usize, Result<Outcome>)>;
 
+/// Issue 7's goals per foothold: exploration time, area error against the true contact
+/// polygon, and a fitted line's offset.
+const EXPLORE_GOAL_S: f64 = 1.5;
+const AREA_GOAL_CM2: f64 = 2.0;
+const OFFSET_GOAL_M: f64 = 0.01;
+
+/// "k/n" of the values at or below `goal`.
+fn share_within(v: &[f64], goal: f64) -> String {
+    let k = v.iter().filter(|&&x| x <= goal).count();
+    format!("{k}/{}", v.len())
+}
+
 fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
         return f64::NAN;
@@ -366,6 +378,16 @@ fn main() -> Result<()> {
             (false, false) => format!("runs {}", walked.join(" ")),
         };
         println!("{:<24} walked end to end: {walked}", "");
+        println!(
+            "{:<24} within issue 7's goals: exploration <= {EXPLORE_GOAL_S} s {}, area error \
+             <= {AREA_GOAL_CM2} cm2 {}, line offset <= {} mm {}; exploration max {:.2} s",
+            "",
+            share_within(&explore, EXPLORE_GOAL_S),
+            share_within(&areas, AREA_GOAL_CM2),
+            OFFSET_GOAL_M * 1e3,
+            share_within(&offsets, OFFSET_GOAL_M),
+            explore.iter().cloned().fold(f64::NAN, f64::max),
+        );
         for e in outcomes.iter().filter_map(|o| o.as_ref().err()) {
             eprintln!("  {}: {e:#}", row.name);
         }
