@@ -390,14 +390,7 @@ mod tests {
     fn support_region_of_nothing() -> SupportRegion {
         SupportRegion {
             sole_z: 0.0,
-            kind: FootholdKind::Empty,
-            polygon_sole: Vec::new(),
-            line_sole: None,
-            area: 0.0,
-            length: 0.0,
-            width: 0.0,
-            objects: Vec::new(),
-            pieces: Vec::new(),
+            ..SupportRegion::empty()
         }
     }
 

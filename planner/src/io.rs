@@ -480,17 +480,12 @@ impl PlannerNode {
                     t
                 }
                 None => {
-                    return (
-                        m.request_id,
-                        Plan::failure(
-                            PlanStatus::BadRequest,
-                            format!(
-                            "no TERRAIN_MAP received (a held request waits up to {MAP_WAIT} s); \
-                                 send one or put the terrain inline"
-                        ),
-                            request.start_feet,
-                        ),
-                    )
+                    let why = format!(
+                        "no TERRAIN_MAP received (a held request waits up to {MAP_WAIT} s); \
+                         send one or put the terrain inline"
+                    );
+                    let failure = Plan::failure(PlanStatus::BadRequest, why, request.start_feet);
+                    return (m.request_id, failure);
                 }
             },
             other => {

@@ -186,7 +186,8 @@ pub struct SupportPiece {
 }
 
 impl SupportRegion {
-    fn empty() -> Self {
+    /// No support at all (a gap): the sole height is NaN.
+    pub fn empty() -> Self {
         SupportRegion {
             sole_z: f64::NAN,
             kind: FootholdKind::Empty,
