@@ -12,7 +12,7 @@ use crate::balance::cmp_law::{CmpLaw, CmpLawInput, CmpLawSettings};
 use crate::balance::com_height::{ComHeight, ComHeightSettings};
 use crate::balance::leg_stretch::{com_height_cap, SupportLeg};
 use crate::balance::lunging::{Lunging, LungingSettings};
-use crate::foothold::landing::expected_at_landing;
+use crate::foothold::landing::{expected_at_landing, partial_at_landing};
 use crate::foothold::{FootMeasurement, FootholdEstimator, FootholdEstimatorSettings};
 use crate::polygon::{ConvexPolygon, MAX_VERTICES};
 use crate::robot_state::RobotState;
@@ -22,7 +22,7 @@ use crate::walking::{
 };
 use crate::wbc::{MomentumWeight, WbcError, WbcSettings};
 use crate::whole_body::{Kinematics, WholeBodyController, WholeBodyDesired, WholeBodyGains};
-use model::atlas::{CONTACT_POINTS_SOLE, NUM_JOINTS};
+use model::atlas::NUM_JOINTS;
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -228,6 +228,9 @@ pub struct ControllerCore {
     walking: Option<Walking>,
     footholds: [FootholdEstimator; 2],
     full_sole: ConvexPolygon,
+    /// The sole the planner cuts partial footholds from, and all the foot can stand on.
+    plan_sole: ConvexPolygon,
+    footprint: ConvexPolygon,
     com_height: ComHeight,
     yaw: f64,
     mode: Mode,
@@ -286,11 +289,6 @@ fn feasible_support(
     ConvexPolygon::hull(&pts[..n])
 }
 
-fn full_sole() -> ConvexPolygon {
-    let pts = CONTACT_POINTS_SOLE.map(|p| Vector2::new(p[0], p[1]));
-    ConvexPolygon::hull(&pts)
-}
-
 fn yaw_of(p: &Isometry3<f64>) -> f64 {
     p.rotation.euler_angles().2
 }
@@ -308,7 +306,7 @@ impl ControllerCore {
         for (d, e) in damping.iter_mut().zip(whole_body.effort_limits()) {
             *d = settings.safety.damping_per_effort * e;
         }
-        let sole = full_sole();
+        let sole = crate::sole::full_sole();
         let effort_of = |name: &str| {
             let j = model::atlas::JOINT_NAMES
                 .iter()
@@ -333,6 +331,8 @@ impl ControllerCore {
                 FootholdEstimator::new(FootholdEstimatorSettings::default(), sole),
             ],
             full_sole: sole,
+            plan_sole: crate::sole::main_box_sole(),
+            footprint: crate::sole::footprint(),
             com_height: ComHeight::new(0.0, 0.0, 0.0),
             yaw: 0.0,
             mode: Mode::Active,
@@ -551,15 +551,22 @@ impl ControllerCore {
             // The terrain stays put when a foot lands off its plan: `random-lines` seed 8
             // landed 2.4 cm short of a platform edge, and with the plan's edge kept in the
             // sole frame its CoP went over the gap until the heel dropped.
-            let landed = if step.foothold_kind.is_partial() {
-                expected_at_landing(
+            let landed_pose = &kin.sole_pose[step.side.index()];
+            let landed = match step.foothold_kind {
+                FootholdKind::Partial => partial_at_landing(
                     &step.foothold,
                     &step.sole_pose,
-                    &kin.sole_pose[step.side.index()],
+                    landed_pose,
+                    &self.plan_sole,
+                    &self.footprint,
+                ),
+                k if k.is_partial() => expected_at_landing(
+                    &step.foothold,
+                    &step.sole_pose,
+                    landed_pose,
                     &self.full_sole,
-                )
-            } else {
-                step.foothold
+                ),
+                _ => step.foothold,
             };
             let expected = (!landed.is_empty()).then_some((&landed, step.foothold_kind));
             let explore = step.explore && self.settings.walking.explore_footholds;

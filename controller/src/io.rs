@@ -80,10 +80,7 @@ pub fn run(core: &mut ControllerCore, settings: IoSettings, stop: &AtomicBool) -
     let mut last_heartbeat = Instant::now();
     let mut ticks_at_heartbeat = 0i64;
     let mut bad_states = 0i64;
-    let full_sole = {
-        let pts = model::atlas::CONTACT_POINTS_SOLE.map(|p| nalgebra::Vector2::new(p[0], p[1]));
-        crate::polygon::ConvexPolygon::hull(&pts)
-    };
+    let full_sole = crate::sole::full_sole();
     let mut q_joints = [0.0; model::atlas::NUM_JOINTS];
     // State in to command out, and the QP solve within it [µs].
     let mut qp_failures_seen = 0i64;

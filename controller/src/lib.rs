@@ -14,6 +14,7 @@ pub mod io;
 pub mod messages;
 pub mod polygon;
 pub mod robot_state;
+pub mod sole;
 pub mod tick_stats;
 pub mod walking;
 pub mod wbc;

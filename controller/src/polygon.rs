@@ -134,6 +134,17 @@ impl ConvexPolygon {
         }
     }
 
+    /// Whether `a` and `b` both lie within `tolerance` of one and the same edge.
+    pub fn shares_edge(&self, a: &Vector2<f64>, b: &Vector2<f64>, tolerance: f64) -> bool {
+        let v = self.vertices();
+        v.len() >= 2
+            && (0..v.len()).any(|i| {
+                let (p, q) = (&v[i], &v[(i + 1) % v.len()]);
+                distance_to_segment(a, p, q) <= tolerance
+                    && distance_to_segment(b, p, q) <= tolerance
+            })
+    }
+
     /// Whether `p` lies inside or on the polygon (polygons of 3+ vertices only).
     pub fn contains(&self, p: &Vector2<f64>) -> bool {
         let v = self.vertices();

@@ -499,6 +499,18 @@ fn walks_on_two_centimetre_posts_alternating_with_full_footholds() -> Result<()>
         "a post's foothold area {:.2} cm2 off the true contact's",
         report.max_point_area_error * 1e4
     );
+    // the rim of the pit under the first step: the sole's heel, sides and the pit's edge
+    eprintln!(
+        "{} partial footholds explored, their area within {:.2} cm2 of the true contact's",
+        report.partials,
+        report.max_partial_area_error * 1e4
+    );
+    ensure!(report.partials >= 1, "no partial foothold explored");
+    ensure!(
+        report.max_partial_area_error <= 2e-4,
+        "a partial foothold's area {:.2} cm2 off the true contact's",
+        report.max_partial_area_error * 1e4
+    );
     eprintln!(
         "pelvis at most {:.1}° from upright",
         max_pelvis_tilt.to_degrees()
@@ -722,6 +734,9 @@ struct ExplorationReport {
     /// largest difference between the detected area and the true contact's [m²].
     points_on_posts: usize,
     max_point_area_error: f64,
+    /// Explorations that ended on a partial foothold, and the same largest difference.
+    partials: usize,
+    max_partial_area_error: f64,
     cop_rms: f64,
     cmp_cop_max: f64,
 }
@@ -757,6 +772,8 @@ fn exploration_report(statuses: &[controller_status_t], landings: &[Landing]) ->
         max_angle: 0.0,
         points_on_posts: 0,
         max_point_area_error: 0.0,
+        partials: 0,
+        max_partial_area_error: 0.0,
         cop_rms: 0.0,
         cmp_cop_max: 0.0,
     };
@@ -783,16 +800,19 @@ fn exploration_report(statuses: &[controller_status_t], landings: &[Landing]) ->
                 // the landing of this foot just before the end of the exploration
                 let truth = landings.iter().rfind(|l| l.foot == foot && l.time <= t);
                 let detected = &f.current_foothold;
+                let area_error = |l: &Landing| {
+                    let hull = convex_hull(&detected.vertices[..detected.num_vertices as usize]);
+                    (area(&hull) - area(&l.support)).abs()
+                };
                 if let (Some(l), true) = (truth, detected.kind == foothold_t::KIND_POINT) {
                     if l.on_a_post() {
-                        let hull_area = |p: &[[f64; 2]]| area(&convex_hull(p));
-                        let error =
-                            (hull_area(&detected.vertices[..detected.num_vertices as usize])
-                                - area(&l.support))
-                            .abs();
                         r.points_on_posts += 1;
-                        r.max_point_area_error = r.max_point_area_error.max(error);
+                        r.max_point_area_error = r.max_point_area_error.max(area_error(l));
                     }
+                }
+                if let (Some(l), true) = (truth, detected.kind == foothold_t::KIND_PARTIAL) {
+                    r.partials += 1;
+                    r.max_partial_area_error = r.max_partial_area_error.max(area_error(l));
                 }
                 if let (Some(l), true) = (truth, detected.kind == foothold_t::KIND_LINE) {
                     if l.on_an_edge() {

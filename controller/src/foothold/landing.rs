@@ -7,27 +7,42 @@
 use crate::polygon::{ConvexPolygon, MAX_VERTICES};
 use nalgebra::{Isometry3, Rotation2, Vector2, Vector3};
 
-/// `expected` (planned sole frame) in the `landed` sole frame, clipped to `sole`. Only the
-/// sole-plane part of the landing error counts (x, y and yaw in the planned frame): a
-/// foot rolling onto its line at touchdown has not moved the line. When nothing of the
-/// expectation is left on the sole, the plan's foothold is kept as it was.
+/// An edge of an expected partial foothold this close to the plan's sole outline is the
+/// sole's edge, not the terrain's [m].
+const ON_SOLE_EDGE: f64 = 1e-4;
+
+/// The planned-to-landed map of sole-plane points: only the sole-plane part of the
+/// landing error counts (x, y and yaw in the planned frame), since a foot rolling onto
+/// its line at touchdown has not moved the line. None for a landed frame turned on edge.
+fn planned_to_landed(
+    planned: &Isometry3<f64>,
+    landed: &Isometry3<f64>,
+) -> Option<impl Fn(&Vector2<f64>) -> Vector2<f64>> {
+    let delta = planned.inverse() * landed;
+    let heading = delta.rotation * Vector3::x();
+    if !(heading.x.is_finite() && heading.y.is_finite()) || heading.xy().norm() < 1e-9 {
+        return None;
+    }
+    let to_landed = Rotation2::new(-heading.y.atan2(heading.x));
+    let offset = delta.translation.vector.xy();
+    Some(move |p: &Vector2<f64>| to_landed * (p - offset))
+}
+
+/// `expected` (planned sole frame) in the `landed` sole frame, clipped to `sole`. When
+/// nothing of the expectation is left on the sole, the plan's foothold is kept as it was.
 pub fn expected_at_landing(
     expected: &ConvexPolygon,
     planned: &Isometry3<f64>,
     landed: &Isometry3<f64>,
     sole: &ConvexPolygon,
 ) -> ConvexPolygon {
-    let delta = planned.inverse() * landed;
-    let heading = delta.rotation * Vector3::x();
-    if !(heading.x.is_finite() && heading.y.is_finite()) || heading.xy().norm() < 1e-9 {
+    let Some(to_landed) = planned_to_landed(planned, landed) else {
         return *expected;
-    }
-    let to_landed = Rotation2::new(-heading.y.atan2(heading.x));
-    let offset = delta.translation.vector.xy();
+    };
     let mut moved = [Vector2::zeros(); MAX_VERTICES];
     let v = expected.vertices();
     for (m, p) in moved.iter_mut().zip(v) {
-        *m = to_landed * (p - offset);
+        *m = to_landed(p);
     }
     let clipped = ConvexPolygon::hull(&moved[..v.len()]).clipped_to(sole);
     // An empty clip, or a line cut down to a point, keeps the plan's foothold.
@@ -35,6 +50,38 @@ pub fn expected_at_landing(
         return *expected;
     }
     clipped
+}
+
+/// An expected partial foothold (the plan's sole `plan_sole` cut by the terrain) in the
+/// `landed` sole frame: the foot's whole `footprint` cut by the terrain's edges alone,
+/// moved. The sole's own edges stay the sole's: moved with the terrain, the heel of a foot
+/// landed 1.3 mm short came 1.3 mm inside the heel; and the footprint reaches past the
+/// plan's sole, to the toe box, which bears once the foot pitches.
+pub fn partial_at_landing(
+    expected: &ConvexPolygon,
+    planned: &Isometry3<f64>,
+    landed: &Isometry3<f64>,
+    plan_sole: &ConvexPolygon,
+    footprint: &ConvexPolygon,
+) -> ConvexPolygon {
+    let v = expected.vertices();
+    let Some(to_landed) = planned_to_landed(planned, landed).filter(|_| v.len() >= 3) else {
+        return *expected;
+    };
+    let mut cut = *footprint;
+    for i in 0..v.len() {
+        let (a, b) = (v[i], v[(i + 1) % v.len()]);
+        if plan_sole.shares_edge(&a, &b, ON_SOLE_EDGE) {
+            continue;
+        }
+        let (a, b) = (to_landed(&a), to_landed(&b));
+        // counter-clockwise: the foothold is on each edge's left
+        cut = cut.clip_left_of(&a, &(b - a));
+    }
+    if cut.len() < 3 {
+        return *expected;
+    }
+    cut
 }
 
 #[cfg(test)]
@@ -125,5 +172,76 @@ mod tests {
         for (a, b) in on_target.vertices().iter().zip(post.vertices()) {
             assert!((a - b).norm() < 1e-12);
         }
+    }
+
+    /// `point`'s first step: the pit's edge under the planned ankle, the foot landed
+    /// 1.3 mm short. The edge moves 1.3 mm towards the toe; the heel and the sides stay
+    /// the sole's own.
+    #[test]
+    fn a_partial_keeps_the_soles_own_edges_and_moves_the_terrains() {
+        let planned = pose(0.35, 0.125, 0.0, 0.0);
+        let landed = pose(0.3487, 0.125, 0.0, 0.0);
+        let plan_sole = crate::sole::main_box_sole();
+        let expected = plan_sole.clip_left_of(&Vector2::new(0.0, 0.0), &Vector2::y());
+        let f = partial_at_landing(
+            &expected,
+            &planned,
+            &landed,
+            &plan_sole,
+            &crate::sole::footprint(),
+        );
+        let (lo, hi) = f
+            .vertices()
+            .iter()
+            .fold((1.0f64, -1.0f64), |(lo, hi), v| (lo.min(v.x), hi.max(v.x)));
+        assert!((lo - -0.0905).abs() < 1e-9, "heel at {lo}");
+        assert!((hi - 0.0013).abs() < 1e-9, "edge at {hi}");
+        assert!((f.area() - 0.0918 * 0.133887).abs() < 1e-9, "{}", f.area());
+        for v in f.vertices() {
+            assert!(world(&landed, v).x <= 0.35 + 1e-9, "{v:?} is over the pit");
+        }
+    }
+
+    /// `random-lines`' end platform under the front of a foot turned 0.2 rad, its edge
+    /// yawed across the sole, the foot landed 1.2 cm short: the foothold reaches the toe
+    /// box, and no vertex is off the platform.
+    #[test]
+    fn a_partial_reaches_the_toe_box_where_the_terrain_goes_on() {
+        let planned = pose(3.025, -0.025, 0.0, 0.2);
+        let landed = pose(
+            3.025 - 0.012 * 0.2f64.cos(),
+            -0.025 - 0.012 * 0.2f64.sin(),
+            0.0,
+            0.21,
+        );
+        let plan_sole = crate::sole::main_box_sole();
+        // the platform starts at world x = 3.0
+        let (a, b) = (Vector2::new(3.0, 0.0), Vector2::new(3.0, 1.0));
+        let to_sole = |w: Vector2<f64>| {
+            let p = planned.inverse() * nalgebra::Point3::new(w.x, w.y, 0.05);
+            Vector2::new(p.x, p.y)
+        };
+        let (sa, sb) = (to_sole(a), to_sole(b));
+        let expected = plan_sole.clip_left_of(&sa, &(sa - sb));
+        let f = partial_at_landing(
+            &expected,
+            &planned,
+            &landed,
+            &plan_sole,
+            &crate::sole::footprint(),
+        );
+        for toe in [Vector2::new(0.1725, 0.04), Vector2::new(0.1725, -0.04)] {
+            assert!(
+                f.vertices().iter().any(|v| (v - toe).norm() < 1e-9),
+                "{toe:?}"
+            );
+        }
+        for v in f.vertices() {
+            assert!(
+                world(&landed, v).x >= 3.0 - 1e-9,
+                "{v:?} is off the platform"
+            );
+        }
+        assert!(f.area() > expected.area());
     }
 }
