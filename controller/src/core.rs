@@ -228,9 +228,8 @@ pub struct ControllerCore {
     walking: Option<Walking>,
     footholds: [FootholdEstimator; 2],
     full_sole: ConvexPolygon,
-    /// The sole the planner cuts partial footholds from, and all the foot can stand on.
+    /// The sole the planner cuts partial footholds from (the main box).
     plan_sole: ConvexPolygon,
-    footprint: ConvexPolygon,
     com_height: ComHeight,
     yaw: f64,
     mode: Mode,
@@ -332,7 +331,6 @@ impl ControllerCore {
             ],
             full_sole: sole,
             plan_sole: crate::sole::main_box_sole(),
-            footprint: crate::sole::footprint(),
             com_height: ComHeight::new(0.0, 0.0, 0.0),
             yaw: 0.0,
             mode: Mode::Active,
@@ -558,7 +556,6 @@ impl ControllerCore {
                     &step.sole_pose,
                     landed_pose,
                     &self.plan_sole,
-                    &self.footprint,
                 ),
                 k if k.is_partial() => expected_at_landing(
                     &step.foothold,

@@ -22,26 +22,19 @@ fn box_bottom(index: usize) -> [Vector2<f64>; 4] {
     ]
 }
 
-/// The sole the planner intersects with the terrain: the main box's bottom.
+/// The sole the planner intersects with the terrain, and what a partial foothold is cut
+/// from: the main box's bottom. The toe box sits 0.02 mm higher and bears only once the
+/// foot pitches.
 pub fn main_box_sole() -> ConvexPolygon {
     ConvexPolygon::hull(&box_bottom(0))
-}
-
-/// Everything under the foot that can bear on the terrain: the hull of the main and the
-/// toe box. The toe box sits 0.02 mm higher, so it bears once the foot pitches 0.01°.
-pub fn footprint() -> ConvexPolygon {
-    let (main, toe) = (box_bottom(0), box_bottom(1));
-    let mut pts = [Vector2::zeros(); 8];
-    pts[..4].copy_from_slice(&main);
-    pts[4..].copy_from_slice(&toe);
-    ConvexPolygon::hull(&pts)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// DESIGN §3: the sole runs from x -0.0905 to 0.1725; the main box to 0.1365.
+    /// DESIGN §3: the main box runs from x -0.0905 to 0.1365, the QP's contact points to
+    /// the toe at 0.1725.
     #[test]
     fn the_outlines_span_the_collision_boxes() {
         let extent = |p: &ConvexPolygon| {
@@ -51,16 +44,10 @@ mod tests {
                     (lo.min(v.x), hi.max(v.x))
                 })
         };
-        let (lo, hi) = extent(&footprint());
-        assert!((lo - -0.0905).abs() < 1e-9 && (hi - 0.1725).abs() < 1e-9);
-        assert_eq!(footprint().len(), 6);
         let (lo, hi) = extent(&main_box_sole());
         assert!((lo - -0.0905).abs() < 1e-9 && (hi - 0.1365).abs() < 1e-9);
-        // every contact point of the QP's sole is on the footprint
-        for v in full_sole().vertices() {
-            assert!(footprint().signed_distance(v) <= 1e-9, "{v:?}");
-        }
-        assert!(footprint().area() > main_box_sole().area());
-        assert!(main_box_sole().area() > full_sole().area());
+        assert!((main_box_sole().area() - 0.227 * 0.133887).abs() < 1e-12);
+        let (lo, hi) = extent(&full_sole());
+        assert!((lo - -0.0905).abs() < 1e-9 && (hi - 0.1725).abs() < 1e-9);
     }
 }

@@ -7,8 +7,8 @@
 use crate::polygon::{ConvexPolygon, MAX_VERTICES};
 use nalgebra::{Isometry3, Rotation2, Vector2, Vector3};
 
-/// An edge of an expected partial foothold this close to the plan's sole outline is the
-/// sole's edge, not the terrain's [m].
+/// An edge of an expected partial foothold this close to the sole's outline is the sole's
+/// edge, not the terrain's [m].
 const ON_SOLE_EDGE: f64 = 1e-4;
 
 /// The planned-to-landed map of sole-plane points: only the sole-plane part of the
@@ -52,26 +52,25 @@ pub fn expected_at_landing(
     clipped
 }
 
-/// An expected partial foothold (the plan's sole `plan_sole` cut by the terrain) in the
-/// `landed` sole frame: the foot's whole `footprint` cut by the terrain's edges alone,
-/// moved. The sole's own edges stay the sole's: moved with the terrain, the heel of a foot
-/// landed 1.3 mm short came 1.3 mm inside the heel; and the footprint reaches past the
-/// plan's sole, to the toe box, which bears once the foot pitches.
+/// An expected partial foothold (`sole` cut by the terrain, in the planned sole frame)
+/// in the `landed` sole frame: `sole` cut by the terrain's edges alone, moved. The
+/// sole's own edges stay the sole's: moved with the terrain, the heel of a foot landed
+/// 1.3 mm short came 1.3 mm inside the heel, and clipped to the QP's sole (narrower at
+/// the toe) `point`'s first step lost 9 of its 122 cm2.
 pub fn partial_at_landing(
     expected: &ConvexPolygon,
     planned: &Isometry3<f64>,
     landed: &Isometry3<f64>,
-    plan_sole: &ConvexPolygon,
-    footprint: &ConvexPolygon,
+    sole: &ConvexPolygon,
 ) -> ConvexPolygon {
     let v = expected.vertices();
     let Some(to_landed) = planned_to_landed(planned, landed).filter(|_| v.len() >= 3) else {
         return *expected;
     };
-    let mut cut = *footprint;
+    let mut cut = *sole;
     for i in 0..v.len() {
         let (a, b) = (v[i], v[(i + 1) % v.len()]);
-        if plan_sole.shares_edge(&a, &b, ON_SOLE_EDGE) {
+        if sole.shares_edge(&a, &b, ON_SOLE_EDGE) {
             continue;
         }
         let (a, b) = (to_landed(&a), to_landed(&b));
@@ -183,13 +182,7 @@ mod tests {
         let landed = pose(0.3487, 0.125, 0.0, 0.0);
         let plan_sole = crate::sole::main_box_sole();
         let expected = plan_sole.clip_left_of(&Vector2::new(0.0, 0.0), &Vector2::y());
-        let f = partial_at_landing(
-            &expected,
-            &planned,
-            &landed,
-            &plan_sole,
-            &crate::sole::footprint(),
-        );
+        let f = partial_at_landing(&expected, &planned, &landed, &plan_sole);
         let (lo, hi) = f
             .vertices()
             .iter()
@@ -203,10 +196,10 @@ mod tests {
     }
 
     /// `random-lines`' end platform under the front of a foot turned 0.2 rad, its edge
-    /// yawed across the sole, the foot landed 1.2 cm short: the foothold reaches the toe
-    /// box, and no vertex is off the platform.
+    /// yawed across the sole, the foot landed 1.2 cm short: the foothold keeps the toe
+    /// end's corners, and its other two are on the platform's edge.
     #[test]
-    fn a_partial_reaches_the_toe_box_where_the_terrain_goes_on() {
+    fn a_partial_keeps_the_soles_corners_where_the_terrain_goes_on() {
         let planned = pose(3.025, -0.025, 0.0, 0.2);
         let landed = pose(
             3.025 - 0.012 * 0.2f64.cos(),
@@ -223,14 +216,11 @@ mod tests {
         };
         let (sa, sb) = (to_sole(a), to_sole(b));
         let expected = plan_sole.clip_left_of(&sa, &(sa - sb));
-        let f = partial_at_landing(
-            &expected,
-            &planned,
-            &landed,
-            &plan_sole,
-            &crate::sole::footprint(),
-        );
-        for toe in [Vector2::new(0.1725, 0.04), Vector2::new(0.1725, -0.04)] {
+        let f = partial_at_landing(&expected, &planned, &landed, &plan_sole);
+        for toe in [
+            Vector2::new(0.1365, 0.066_943_5),
+            Vector2::new(0.1365, -0.066_943_5),
+        ] {
             assert!(
                 f.vertices().iter().any(|v| (v - toe).norm() < 1e-9),
                 "{toe:?}"
@@ -242,6 +232,13 @@ mod tests {
                 "{v:?} is off the platform"
             );
         }
-        assert!(f.area() > expected.area());
+        let on_edge = f
+            .vertices()
+            .iter()
+            .filter(|v| (world(&landed, v).x - 3.0).abs() < 1e-9)
+            .count();
+        assert_eq!(on_edge, 2, "{:?}", f.vertices());
+        // landed short: less of the sole is on the platform
+        assert!(f.area() < expected.area());
     }
 }
