@@ -135,7 +135,7 @@ impl ConvexPolygon {
     }
 
     /// Whether `a` and `b` both lie within `tolerance` of one and the same edge.
-    pub fn shares_edge(&self, a: &Vector2<f64>, b: &Vector2<f64>, tolerance: f64) -> bool {
+    pub fn on_one_edge(&self, a: &Vector2<f64>, b: &Vector2<f64>, tolerance: f64) -> bool {
         let v = self.vertices();
         v.len() >= 2
             && (0..v.len()).any(|i| {

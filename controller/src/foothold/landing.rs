@@ -70,7 +70,7 @@ pub fn partial_at_landing(
     let mut cut = *sole;
     for i in 0..v.len() {
         let (a, b) = (v[i], v[(i + 1) % v.len()]);
-        if sole.shares_edge(&a, &b, ON_SOLE_EDGE) {
+        if sole.on_one_edge(&a, &b, ON_SOLE_EDGE) {
             continue;
         }
         let (a, b) = (to_landed(&a), to_landed(&b));
