@@ -85,8 +85,10 @@ struct Outcome {
     steps: String,
     exploration_s: Vec<f64>,
     line_offset_m: Vec<f64>,
-    /// |detected − true| foothold area per finished exploration [cm²].
+    /// |detected − true| foothold area per finished exploration [cm²], with the kind of
+    /// foothold detected.
     area_error_cm2: Vec<f64>,
+    area_kind: Vec<String>,
 }
 
 /// The session `foothold run` would start, with this row's settings: the sim, estimator
@@ -228,6 +230,8 @@ fn run_one(row: &Row, run: usize, port: u16, opts: &Options) -> Result<Outcome> 
                 (e["detected_area_cm2"].as_f64(), e["true_area_cm2"].as_f64())
             {
                 o.area_error_cm2.push((det - truth).abs());
+                o.area_kind
+                    .push(e["kind"].as_str().unwrap_or("unknown").to_string());
             }
         }
     }
@@ -249,6 +253,28 @@ type RowResults = Vec<(usize, Result<Outcome>)>;
 const EXPLORE_GOAL_S: f64 = 1.5;
 const AREA_GOAL_CM2: f64 = 2.0;
 const OFFSET_GOAL_M: f64 = 0.01;
+
+/// "line 790/790, partial 30/78": the area goal's share for each kind of foothold
+/// detected, in the order first seen.
+fn area_goal_by_kind(ok: &[Outcome]) -> String {
+    let mut kinds: Vec<(&str, Vec<f64>)> = Vec::new();
+    for o in ok {
+        for (e, k) in o.area_error_cm2.iter().zip(&o.area_kind) {
+            match kinds.iter_mut().find(|(name, _)| name == k) {
+                Some((_, v)) => v.push(*e),
+                None => kinds.push((k, vec![*e])),
+            }
+        }
+    }
+    if kinds.is_empty() {
+        return "none".to_string();
+    }
+    kinds
+        .iter()
+        .map(|(k, v)| format!("{k} {}", share_within(v, AREA_GOAL_CM2)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
 
 /// "k/n" of the values at or below `goal`.
 fn share_within(v: &[f64], goal: f64) -> String {
@@ -387,6 +413,11 @@ fn main() -> Result<()> {
             OFFSET_GOAL_M * 1e3,
             share_within(&offsets, OFFSET_GOAL_M),
             explore.iter().cloned().fold(f64::NAN, f64::max),
+        );
+        println!(
+            "{:<24} area error <= {AREA_GOAL_CM2} cm2 by the kind detected: {}",
+            "",
+            area_goal_by_kind(&ok)
         );
         for e in outcomes.iter().filter_map(|o| o.as_ref().err()) {
             eprintln!("  {}: {e:#}", row.name);

@@ -24,6 +24,8 @@ pub struct Exploration {
     /// The controller's own exploration time at the end [s].
     pub duration_s: f64,
     pub crops: i32,
+    /// The detected foothold's kind at the end ("line", "point", "partial", ...).
+    pub kind: &'static str,
     pub detected_area_cm2: f64,
     /// Area of the true contact polygon (0 for a line or a point) [cm^2].
     pub true_area_cm2: f64,
@@ -309,6 +311,7 @@ pub fn summarize(s: &LogSeries, scenario: &str, goal: Option<[f64; 3]>) -> RunSu
             start_s: secs(t_start),
             duration_s: f.exploration_time,
             crops: f.num_crops,
+            kind: crate::operator::kind_name(f.current_foothold.kind),
             detected_area_cm2,
             true_area_cm2,
             true_outside_max_m: if truth.is_empty() { f64::NAN } else { outside },
@@ -440,13 +443,14 @@ pub fn text(s: &RunSummary) -> String {
         let _ = writeln!(o, "explorations:");
         let _ = writeln!(
             o,
-            "  {:<5} {:>4} {:>4} {:>7} {:>6} {:>5} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9}",
+            "  {:<5} {:>4} {:>4} {:>7} {:>6} {:>5} {:>7} {:>9} {:>9} {:>10} {:>10} {:>10} {:>9}",
             "foot",
             "step",
             "done",
             "start s",
             "dur s",
             "crops",
+            "kind",
             "det cm2",
             "true cm2",
             "missed mm",
@@ -457,13 +461,14 @@ pub fn text(s: &RunSummary) -> String {
         for e in &s.explorations {
             let _ = writeln!(
                 o,
-                "  {:<5} {:>4} {:>4} {:>7.2} {:>6.2} {:>5} {:>9.1} {:>9.1} {:>10.1} {:>10.1} {:>10.1} {:>9.1}",
+                "  {:<5} {:>4} {:>4} {:>7.2} {:>6.2} {:>5} {:>7} {:>9.1} {:>9.1} {:>10.1} {:>10.1} {:>10.1} {:>9.1}",
                 e.foot,
                 e.step_index,
                 if e.finished { "yes" } else { "no" },
                 e.start_s,
                 e.duration_s,
                 e.crops,
+                e.kind,
                 e.detected_area_cm2,
                 e.true_area_cm2,
                 e.true_outside_max_m * 1e3,
