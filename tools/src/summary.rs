@@ -567,6 +567,12 @@ mod tests {
         m.feet[0].num_crops = 2;
         m.feet[0].current_foothold.num_vertices = foothold.len() as i32;
         m.feet[0].current_foothold.vertices = foothold;
+        // cropped footholds are partial
+        m.feet[0].current_foothold.kind = if step > 0 {
+            foothold_t::KIND_PARTIAL
+        } else {
+            foothold_t::KIND_FULL
+        };
         m
     }
 
@@ -637,6 +643,7 @@ mod tests {
         let e = &r.explorations[0];
         assert!(e.finished);
         assert_eq!((e.foot, e.step_index, e.crops), ("left", 1, 2));
+        assert_eq!(e.kind, "partial");
         assert!((e.start_s - 0.1).abs() < 1e-9 && (e.duration_s - 1.3).abs() < 1e-12);
         assert!((e.detected_area_cm2 - 0.14 * 0.134 * 1e4).abs() < 1e-6);
         assert_eq!(e.true_area_cm2, 0.0);
