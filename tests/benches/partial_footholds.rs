@@ -365,6 +365,28 @@ fn main() -> Result<()> {
             .filter(|(_, o)| o.as_ref().is_ok_and(|o| o.success))
             .map(|(k, _)| if seeded { opts.seed(*k) } else { *k as u64 }.to_string())
             .collect();
+        // where the worst line offset and area error were, so they can be run again
+        let worst = |values: fn(&Outcome) -> &[f64], unit: &str, scale: f64| {
+            let found = outcomes
+                .iter()
+                .filter_map(|(k, o)| {
+                    let m = values(o.as_ref().ok()?)
+                        .iter()
+                        .cloned()
+                        .fold(f64::NAN, f64::max);
+                    m.is_finite().then_some((*k, m))
+                })
+                .max_by(|a, b| a.1.total_cmp(&b.1));
+            match found {
+                Some((k, m)) if seeded => {
+                    format!("{:.1} {unit} (seed {})", m * scale, opts.seed(k))
+                }
+                Some((k, m)) => format!("{:.1} {unit} (run {k})", m * scale),
+                None => "none".to_string(),
+            }
+        };
+        let worst_offset = worst(|o| &o.line_offset_m, "mm", 1e3);
+        let worst_area = worst(|o| &o.area_error_cm2, "cm2", 1.0);
         let outcomes: Vec<Result<Outcome>> = outcomes.into_iter().map(|(_, o)| o).collect();
         let ok: Vec<Outcome> = outcomes
             .iter()
@@ -418,6 +440,10 @@ fn main() -> Result<()> {
             "{:<24} area error <= {AREA_GOAL_CM2} cm2 by the kind detected: {}",
             "",
             area_goal_by_kind(&ok)
+        );
+        println!(
+            "{:<24} largest line offset {worst_offset}, largest area error {worst_area}",
+            ""
         );
         for e in outcomes.iter().filter_map(|o| o.as_ref().err()) {
             eprintln!("  {}: {e:#}", row.name);
