@@ -90,10 +90,19 @@ impl CopGrid {
             })
     }
 
-    /// Occupied cells strictly on the right of the directed line through `a` along `dir`.
+    /// Occupied cells wholly on the right of the directed line through `a` along `dir`.
+    /// A cell the line crosses says nothing: a detected line passes through the
+    /// measured CoP, so its own cell straddles it, and judged by its centre the CoP
+    /// had "been" on whichever side that centre fell (`lines-unknown`: 1 mm).
     pub fn occupied_right_of(&self, a: &Vector2<f64>, dir: &Vector2<f64>) -> usize {
+        let Some(dir) = dir.try_normalize(1e-12) else {
+            return 0;
+        };
+        let left = Vector2::new(-dir.y, dir.x);
+        let half = self.cell_size() / 2.0;
+        let reach = left.x.abs() * half.x + left.y.abs() * half.y;
         self.occupied_cells()
-            .filter(|c| dir.x * (c.y - a.y) - dir.y * (c.x - a.x) < 0.0)
+            .filter(|c| left.dot(&(c - a)) < -reach)
             .count()
     }
 }
@@ -120,6 +129,12 @@ mod tests {
             g.occupied_right_of(&Vector2::zeros(), &Vector2::new(0.0, -1.0)),
             0
         );
+        // a line through the cell (its centre just left of it) does not count it
+        let centre = g.occupied_cells().next().unwrap();
+        for offset in [-0.001, 0.001] {
+            let a = centre + Vector2::new(offset, 0.0);
+            assert_eq!(g.occupied_right_of(&a, &Vector2::new(0.0, 1.0)), 0);
+        }
         g.add(&Vector2::new(f64::NAN, 0.0));
         g.add(&Vector2::new(5.0, 0.0));
         g.reset();

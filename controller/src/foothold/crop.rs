@@ -2,7 +2,8 @@
 //!
 //! A detected rotation is trusted only when (a) the desired CoP lies at least a margin
 //! past the line, on the side that will be cut, (b) the CoP error points within an
-//! angle of the line's normal towards that side, (c) when the caller gives the sole's
+//! angle of the line's normal towards that side, or reaches far across the line
+//! whatever it does along it, (c) when the caller gives the sole's
 //! turn (the estimator does on expected lines), that side has dropped since the
 //! measurement began (the foot turned down towards it, not just rocked while it
 //! settled), and (d) the CoP occupancy grid has fewer than a few occupied cells on that
@@ -20,6 +21,10 @@ pub struct CropSettings {
     pub min_desired_cop_distance: f64,
     /// Allowed angle between the CoP error and the line normal [rad] (~30°).
     pub max_error_angle: f64,
+    /// ... unless the error reaches this far across the line towards the cut side [m]:
+    /// on a ridge the CoP lags far along the line too, and at a sole corner
+    /// (`lines-unknown`) the error pointed 50° off the normal with 6.5 cm across it.
+    pub min_error_across: f64,
     /// The cut side must have dropped this much since the measurement began (the sole
     /// point `foot_drop_reach` from the line, world z) [m] (IHMC's 1 cm at 15 cm, about
     /// 4°): on `random-lines` a toe 3.5 mm above its line turned down onto it, and a
@@ -46,6 +51,7 @@ impl Default for CropSettings {
         Self {
             min_desired_cop_distance: 0.005,
             max_error_angle: 30f64.to_radians(),
+            min_error_across: 0.02,
             min_foot_drop: 0.01,
             foot_drop_reach: 0.15,
             max_occupied_cells: 2,
@@ -98,8 +104,9 @@ pub fn crop_at_line(
     }
     let error = cop_desired - cop_measured;
     let towards_cut = -line.left_normal();
-    let cos = error.dot(&towards_cut) / error.norm().max(1e-12);
-    if cos < settings.max_error_angle.cos() {
+    let across = error.dot(&towards_cut);
+    let cos = across / error.norm().max(1e-12);
+    if cos < settings.max_error_angle.cos() && across < settings.min_error_across {
         return CropDecision::ErrorDirection;
     }
     if turn.is_some_and(|t| {
@@ -189,6 +196,23 @@ mod tests {
             assert_eq!((f, n), (sole(), done), "a refusal changed the foothold");
         }
         d
+    }
+
+    /// `lines-unknown`: the desired CoP at the heel corner, the measured one lagging 8 cm
+    /// behind along the ridge. 50° off the normal, it is still evidence once it is far
+    /// across; a lag as large with the desired CoP just past the line is not.
+    #[test]
+    fn a_cop_lagging_along_the_line_crops_only_when_far_across() {
+        let grid = CopGrid::new(CopGridSettings::default());
+        let dropped = dropped_towards_plus_y();
+        assert_eq!(
+            decide(0, [-0.09, 0.065], [-0.012, 0.0], &dropped, &grid),
+            CropDecision::Cropped
+        );
+        assert_eq!(
+            decide(0, [-0.09, 0.015], [-0.012, 0.0], &dropped, &grid),
+            CropDecision::ErrorDirection
+        );
     }
 
     #[test]

@@ -342,7 +342,7 @@ impl FootholdEstimator {
                 self.drop_reference = Some(m.sole_orientation);
                 self.velocity.reset();
                 if let Some(e) = self.exploration.as_mut() {
-                    e.restart(time, m.cop_sole);
+                    e.restart(time, m.cop_sole, &self.foothold, &line);
                 }
             }
         }

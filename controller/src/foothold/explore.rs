@@ -4,6 +4,7 @@
 //! corners would take longer than `max_round_time`. Exploration ends once no crop has
 //! happened for `quiet_rounds` full rounds of the corners.
 
+use super::line_of_rotation::LineOfRotation;
 use crate::polygon::ConvexPolygon;
 use nalgebra::Vector2;
 
@@ -87,11 +88,26 @@ impl Exploration {
         time - self.touchdown_time
     }
 
-    /// The foothold changed at `time`: start the corners of the new one from the CoP now.
-    pub fn restart(&mut self, time: f64, cop_desired: Vector2<f64>) {
-        self.from = cop_desired;
+    /// The foothold was cut at `cut` at `time`: go round the new one from the CoP now,
+    /// first to the corner farthest from the cut. The corners beside it lie on the line
+    /// the CoP is on, and rocking back across the cut is what tells a line
+    /// (`lines-unknown`: the heel corner on the cut first gave the second crop 0.65 s
+    /// late, and 1.65 s of exploration).
+    pub fn restart(
+        &mut self,
+        time: f64,
+        cop: Vector2<f64>,
+        foothold: &ConvexPolygon,
+        cut: &LineOfRotation,
+    ) {
+        let away = |v: &Vector2<f64>| cut.side(v).abs();
+        self.corner = (0..foothold.len())
+            .max_by(|&a, &b| {
+                away(&foothold.vertices()[a]).total_cmp(&away(&foothold.vertices()[b]))
+            })
+            .unwrap_or(0);
+        self.from = cop;
         self.segment_start = time;
-        self.corner = 0;
         self.last_change = time;
     }
 
@@ -176,6 +192,29 @@ mod tests {
     fn a_round_of_four_corners_is_shortened_to_the_longest_round() {
         // 4 x 0.5 s is over 1.4 s: each corner gets 0.35 s, 0.21 s of it moving
         assert_one_round(ExplorationSettings::default(), &square(), 0.21, 0.35);
+    }
+
+    /// Cut along y = 0.02 keeping its +y side, the square's first corner after the cut
+    /// is one of the two at y = 0.1, 8 cm from the cut (not the first vertex, on it),
+    /// and a whole round follows.
+    #[test]
+    fn after_a_cut_the_far_side_comes_first() {
+        let s = ExplorationSettings::default();
+        let cut = LineOfRotation {
+            point: Vector2::new(0.05, 0.02),
+            direction: Vector2::new(1.0, 0.0),
+        };
+        let kept = square().clip_left_of(&cut.point, &cut.direction);
+        assert!((kept.area() - 0.1 * 0.08).abs() < 1e-12);
+        assert!((kept.vertices()[0].y - 0.02).abs() < 1e-12);
+        let mut e = Exploration::new(s, 0.0, &kept);
+        e.restart(0.5, cut.point, &kept, &cut);
+        let (move_time, period) = s.corner_timing(kept.len());
+        let first = e.desired_cop(0.5 + move_time + 1e-6, &kept).unwrap();
+        assert!((first.y - 0.1).abs() < 1e-9, "first corner {first:?}");
+        let round = period * kept.len() as f64;
+        assert!(e.desired_cop(0.5 + round - 0.01, &kept).is_some());
+        assert!(e.desired_cop(0.5 + round + 0.01, &kept).is_none());
     }
 
     #[test]
