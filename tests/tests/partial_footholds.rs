@@ -223,8 +223,8 @@ fn a_line_two_centimetres_off_the_map_is_found_fitted_and_walked() -> Result<()>
 /// edge it rolls about, rolls back about the same edge, and from then on stands on a
 /// line; the line fit ends the exploration. Judged over the first two edges found (15 of
 /// 15 runs, 9 of them beside two other sessions; 4 of 5 before swings off a found line
-/// were made fast): the walk falls later, after 5 to 13 of its 18 steps, and how often
-/// it gets through is the benchmark's `lines-unknown` row (none yet).
+/// were made fast). How often the whole walk gets through is the benchmark's
+/// `lines-unknown` row (about three runs in four by session 28).
 #[test]
 fn edges_nobody_knew_of_are_found_by_exploration() -> Result<()> {
     let (mut s, _, plan) = walk_to_the_goal("lines-unknown")?;
@@ -273,10 +273,12 @@ fn edges_nobody_knew_of_are_found_by_exploration() -> Result<()> {
         "only {} unknown edges were found as lines",
         report.lines_on_edges
     );
-    // Within the paper's 1 to 3 s: an edge found by rocking takes about 1.1 s (the issue's
-    // 1.5 s goal), one the foot does not rock on only ends with the CoP's line, 1.7 s.
+    // The 1.5 s (the paper's 1 to 3 s): an edge cut and found by rocking takes
+    // about 1.1 s; one never cut ends a round of the sole's 4 corners later, 1.45 s, as
+    // a line fitted to the CoP. Until session 28 a right foot's crops were refused for
+    // 1.2 s on later blocks (2.2 s in all).
     ensure!(
-        report.max_line_time <= 3.0,
+        report.max_line_time <= 1.5,
         "finding an edge took {:.2} s",
         report.max_line_time
     );
