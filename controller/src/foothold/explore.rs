@@ -49,6 +49,9 @@ impl ExplorationSettings {
     }
 }
 
+/// Corners within this of the farthest from a cut count as as far [m].
+const CORNERS_AS_FAR: f64 = 0.01;
+
 #[derive(Clone, Copy, Debug)]
 pub struct Exploration {
     pub settings: ExplorationSettings,
@@ -92,7 +95,9 @@ impl Exploration {
     /// first to the corner farthest from the cut. The corners beside it lie on the line
     /// the CoP is on, and rocking back across the cut is what tells a line
     /// (`lines-unknown`: the heel corner on the cut first gave the second crop 0.65 s
-    /// late, and 1.65 s of exploration).
+    /// late, and 1.65 s of exploration). Corners about as far from the cut (a line
+    /// foothold moved onto it) go by their distance from the CoP: the far end of a line
+    /// is where it may stop short.
     pub fn restart(
         &mut self,
         time: f64,
@@ -100,10 +105,15 @@ impl Exploration {
         foothold: &ConvexPolygon,
         cut: &LineOfRotation,
     ) {
+        let corners = foothold.vertices();
         let away = |v: &Vector2<f64>| cut.side(v).abs();
-        self.corner = (0..foothold.len())
+        let farthest = corners.iter().map(away).fold(0.0, f64::max);
+        self.corner = (0..corners.len())
+            .filter(|&i| away(&corners[i]) >= farthest - CORNERS_AS_FAR)
             .max_by(|&a, &b| {
-                away(&foothold.vertices()[a]).total_cmp(&away(&foothold.vertices()[b]))
+                (corners[a] - cop)
+                    .norm()
+                    .total_cmp(&(corners[b] - cop).norm())
             })
             .unwrap_or(0);
         self.from = cop;
@@ -215,6 +225,26 @@ mod tests {
         let round = period * kept.len() as f64;
         assert!(e.desired_cop(0.5 + round - 0.01, &kept).is_some());
         assert!(e.desired_cop(0.5 + round + 0.01, &kept).is_none());
+    }
+
+    /// A line foothold moved onto a rotation line: both ends lie within 2 mm of it (the
+    /// heel a little farther), and the end far from the CoP (the toe) comes first.
+    #[test]
+    fn after_a_line_moves_its_far_end_from_the_cop_comes_first() {
+        let s = ExplorationSettings::default();
+        let f = line();
+        let cut = LineOfRotation {
+            point: Vector2::new(0.10, 0.0),
+            direction: Vector2::new(1.0, 0.01),
+        };
+        let mut e = Exploration::new(s, 0.0, &f);
+        e.restart(0.5, Vector2::new(-0.03, 0.0), &f, &cut);
+        let (move_time, _) = s.corner_timing(f.len());
+        let first = e.desired_cop(0.5 + move_time + 1e-6, &f).unwrap();
+        assert!(
+            (first - Vector2::new(0.13, 0.0)).norm() < 1e-9,
+            "first {first:?}"
+        );
     }
 
     #[test]
