@@ -224,7 +224,8 @@ fn a_line_two_centimetres_off_the_map_is_found_fitted_and_walked() -> Result<()>
 /// line; the line fit ends the exploration. Judged over the first two edges found (15 of
 /// 15 runs, 9 of them beside two other sessions; 4 of 5 before swings off a found line
 /// were made fast). How often the whole walk gets through is the benchmark's
-/// `lines-unknown` row (about three runs in four by session 28).
+/// `lines-unknown` row (about three runs in four until session 28, 8 of 8 in each of its
+/// two sets).
 #[test]
 fn edges_nobody_knew_of_are_found_by_exploration() -> Result<()> {
     let (mut s, _, plan) = walk_to_the_goal("lines-unknown")?;
