@@ -95,6 +95,10 @@ pub fn parameters_from_msg(
         }
         n => p.max_steps = n as usize,
     }
+    // A request's own width limit is a limit: no second, wider search.
+    if m.max_step_width > 0.0 && m.max_step_width != defaults.max_step_width {
+        p.wide_step_width = 0.0;
+    }
     // A request's swing time below the fast swing pulls the fast swing down with it.
     if m.swing_time > 0.0 {
         p.fast_swing_time = p.fast_swing_time.min(p.swing_time);

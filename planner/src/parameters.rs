@@ -33,6 +33,14 @@ pub struct PlannerParameters {
     /// Lateral distance between the feet [m].
     pub max_step_width: f64,
     pub min_step_width: f64,
+    /// When a goal has no plan within `max_step_width`, the search runs once more with
+    /// steps up to this wide [m] (0: it does not). On `random-lines` seed 6 two stones
+    /// turned 0.72 rad against each other run 37 cm apart where they start and 13 cm
+    /// where they end: no plan within 0.35 m (431 000 expansions), one within 0.40 m
+    /// (82 000) and within 0.42 m (17 000). Searching every goal with 0.42 m changed
+    /// every seed's plan (one or two steps fewer in most), so it is a second search,
+    /// and the other seeds' plans stay as they were.
+    pub wide_step_width: f64,
     /// Step width used for the goal feet and the lattice centre [m].
     pub nominal_step_width: f64,
     /// Largest yaw change between the feet [rad].
@@ -145,6 +153,7 @@ impl Default for PlannerParameters {
             max_step_back: 0.15,
             max_step_width: 0.35,
             min_step_width: 0.18,
+            wide_step_width: 0.42,
             nominal_step_width: 0.25,
             max_step_yaw: 0.45,
             max_step_toe_in: 0.25,
@@ -214,8 +223,9 @@ impl PlannerParameters {
                 return bad(name, format!("must be positive and finite, got {v}"));
             }
         }
-        let non_negative: [(&'static str, f64); 11] = [
+        let non_negative: [(&'static str, f64); 12] = [
             ("max_step_back", self.max_step_back),
+            ("wide_step_width", self.wide_step_width),
             ("min_partial_ankle_margin", self.min_partial_ankle_margin),
             ("min_double_support_area", self.min_double_support_area),
             ("min_double_support_width", self.min_double_support_width),
@@ -254,6 +264,15 @@ impl PlannerParameters {
             return bad(
                 "max_step_length",
                 "steps longer than 1.5 m are not walkable".into(),
+            );
+        }
+        if self.wide_step_width > 1.5 {
+            return bad(
+                "wide_step_width",
+                format!(
+                    "{} m: steps wider than 1.5 m are not walkable",
+                    self.wide_step_width
+                ),
             );
         }
         if self.max_step_yaw > std::f64::consts::PI {

@@ -138,19 +138,47 @@ fn plan_inner(
                 }
                 goal_exp.push(e);
             }
-            let search = FootstepSearch {
-                terrain,
-                sole: &sole,
-                params,
+            let goal_exp = [goal_exp[0].clone(), goal_exp[1].clone()];
+            let search = |params: &PlannerParameters| {
+                FootstepSearch {
+                    terrain,
+                    sole: &sole,
+                    params,
+                }
+                .run(
+                    start_snapped,
+                    start_exp.clone(),
+                    goal,
+                    goal_exp.clone(),
+                    request.first_side,
+                    started,
+                )
             };
-            let outcome = search.run(
-                start_snapped,
-                start_exp.clone(),
-                goal,
-                [goal_exp[0].clone(), goal_exp[1].clone()],
-                request.first_side,
-                started,
-            );
+            let mut outcome = search(params);
+            // No plan within the usual width: once more with wider steps allowed.
+            let wide = PlannerParameters {
+                max_step_width: params.wide_step_width,
+                ..params.clone()
+            };
+            let mut params = params;
+            if outcome.status != PlanStatus::Ok && wide.max_step_width > params.max_step_width {
+                let narrow = outcome;
+                outcome = search(&wide);
+                outcome.expansions += narrow.expansions;
+                if outcome.status == PlanStatus::Ok {
+                    outcome.reason = format!(
+                        "steps up to {:.2} m wide (wide_step_width): none within max_step_width \
+                         {:.2} m ({})",
+                        wide.max_step_width, params.max_step_width, narrow.reason
+                    );
+                    params = &wide;
+                } else {
+                    outcome.reason = format!(
+                        "{}; with steps up to {:.2} m wide (wide_step_width): {}",
+                        narrow.reason, wide.max_step_width, outcome.reason
+                    );
+                }
+            }
             let mut path = outcome.steps;
             align_path_to_lines(
                 &mut path,

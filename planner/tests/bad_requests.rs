@@ -423,6 +423,13 @@ fn parameters_survive_the_message_and_zero_means_default() {
     assert_eq!(back, p);
     let d = planner::io::parameters_from_msg(&Default::default(), &defaults).unwrap();
     assert_eq!(d, defaults);
+    // A width limit of the request's own is kept: no second search with wider steps.
+    let narrow = PlannerParameters {
+        max_step_width: 0.3,
+        ..Default::default()
+    };
+    let back = planner::io::parameters_from_msg(&parameters_to_msg(&narrow), &defaults).unwrap();
+    assert_eq!((back.max_step_width, back.wide_step_width), (0.3, 0.0));
     let _ = FootPose::new(0.0, 0.0, 0.0, 0.0);
 }
 

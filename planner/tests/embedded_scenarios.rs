@@ -359,6 +359,44 @@ fn random_lines_land_on_lines() {
     );
 }
 
+/// Seed 6's stones 2 turn 0.72 rad against each other: the search finds no plan within
+/// `max_step_width` and finds one with the wider steps of `wide_step_width`, which says
+/// so, and whose steps stand on the true footholds.
+#[test]
+fn a_goal_out_of_reach_of_usual_widths_is_planned_with_wider_steps() {
+    let name = "random-lines:6";
+    let s = scenario::embedded::load(name).unwrap();
+    let t = s.geometry();
+    let req = request_for_scenario(&s, 1).unwrap();
+    let params = PlannerParameters {
+        time_budget: 60.0,
+        ..Default::default()
+    };
+    let p = plan(&req, &t, &params);
+    assert_eq!(p.status, PlanStatus::Ok, "{}", p.reason);
+    assert!(p.reason.contains("wide_step_width"), "{}", p.reason);
+    let mut feet = p.start_feet;
+    let mut widest: f64 = 0.0;
+    for (i, st) in p.steps.iter().enumerate() {
+        let stance = feet[st.side.other().index()];
+        let (sy, cy) = stance.yaw.sin_cos();
+        let (dx, dy) = (st.pose.x - stance.x, st.pose.y - stance.y);
+        widest = widest.max((-sy * dx + cy * dy).abs());
+        check_step_against_truth(name, i, st, &t, params.support.height_tolerance);
+        feet[st.side.index()] = st.pose;
+    }
+    assert!(
+        widest > params.max_step_width && widest <= params.wide_step_width + 1e-6,
+        "widest step {widest:.3} m"
+    );
+    let narrow = PlannerParameters {
+        wide_step_width: 0.0,
+        ..params
+    };
+    let p = plan(&req, &t, &narrow);
+    assert_ne!(p.status, PlanStatus::Ok, "{} steps", p.steps.len());
+}
+
 /// The angle between a sole's x axis and the true edge under it [rad], in [0, π/2].
 /// The true edge under a line step's sole (clipped from the blocks' edges), sole frame.
 fn true_edge(t: &TerrainGeometry, step: &PlannedStep, tol: f64) -> (Point2, Point2) {
