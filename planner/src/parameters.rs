@@ -39,7 +39,8 @@ pub struct PlannerParameters {
     /// where they end: no plan within 0.35 m (431 000 expansions), one within 0.40 m
     /// (82 000) and within 0.42 m (17 000). Searching every goal with 0.42 m changed
     /// every seed's plan (one or two steps fewer in most), so it is a second search,
-    /// and the other seeds' plans stay as they were.
+    /// and the other seeds' plans stay as they were. It has `max_expansions` of its own,
+    /// within the same `time_budget`.
     pub wide_step_width: f64,
     /// Step width used for the goal feet and the lattice centre [m].
     pub nominal_step_width: f64,

@@ -244,8 +244,10 @@ fn a_request_before_any_map_waits_for_the_map_a_bounded_time() {
 fn an_exhausted_expansion_budget_gives_the_same_partial_plan_under_load() {
     let s = scenario::embedded("random-lines").unwrap();
     let req = request_for_scenario(&s, 1).unwrap();
+    // one search: no second one with wider steps after the first runs out
     let params = PlannerParameters {
         max_expansions: 300,
+        wide_step_width: 0.0,
         ..Default::default()
     };
     let terrain = s.geometry();

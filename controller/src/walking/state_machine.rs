@@ -106,9 +106,13 @@ pub struct WalkingSettings {
     /// by touchdown: held δ off its planned point through a swing of T, it leaves the
     /// error e^(ωT) e − (e^(ωT) − 1) δ, so δ = e e^(ωT) / (e^(ωT) − 1) must lie this far
     /// inside the foot's ankle region [m] (negative: off it). Across the foot that region
-    /// is ±2.1 cm (45 N m of ankle roll): on `random-lines` seed 21 a lift-off 1.6 cm
-    /// outside the reference, within the 3 cm tolerance, left the ICP 16 cm beside it at
-    /// touchdown, and the walk fell after its last step.
+    /// is ±2.1 cm (45 N m of ankle roll): on `random-lines` seeds 10 and 21 lifted off the
+    /// end platform 2.9 and 2.4 cm across the reference, within the 3 cm tolerance, were
+    /// 8 and 13 cm beside it at touchdown, and fell after their last step. The wait is
+    /// only while the ICP is this far inside the feet's ankle-feasible support, where
+    /// the CMP can get past it: on flat ground the ICP ends a weight shift near the
+    /// support's front edge, and held there it ran off (the flat walk fell in the test
+    /// suite).
     pub lift_off_cmp_margin: f64,
     /// Shortest weight shift before a swing that steps up or down [s]. With 0.25 s the
     /// lateral shift was still saturating the stance ankle's roll at lift-off, and the
@@ -863,8 +867,13 @@ impl Walking {
                     && error.is_some_and(|e| {
                         e.norm() > self.settle_best_error + self.settings.settle_divergence
                     });
+                let held_in_support = icp.is_some_and(|p| {
+                    let support = self.support_polygon([true, true], self.settings.cmp_ankle_box);
+                    support.signed_distance(&p) <= -self.settings.lift_off_cmp_margin
+                });
                 let on_track = |e: Vector2<f64>| {
-                    e.norm() <= tolerance && (poor_stance || self.swing_can_correct(step, e))
+                    e.norm() <= tolerance
+                        && (poor_stance || !held_in_support || self.swing_can_correct(step, e))
                 };
                 let settled = t_phase >= s.transfer_time + self.settings.max_settle_time
                     || error.is_none_or(on_track)
@@ -1832,7 +1841,7 @@ mod tests {
         let lift = |e: Vector2<f64>| lift_off_time_with(settings, FootholdKind::Full, move |_| e);
         let on_track = lift(Vector2::zeros());
         let along = lift(Vector2::new(0.02, 0.0));
-        let across = lift(Vector2::new(0.0, 0.016));
+        let across = lift(Vector2::new(0.0, -0.016));
         assert!(
             (along - on_track).abs() < 0.01,
             "2 cm along lifted at {along:.3} s, on track {on_track:.3} s"
@@ -1845,7 +1854,7 @@ mod tests {
         );
         // without the ankle box the whole sole is the region: 1.6 cm across is correctable
         let whole = lift_off_time_with(WalkingSettings::default(), FootholdKind::Full, |_| {
-            Vector2::new(0.0, 0.016)
+            Vector2::new(0.0, -0.016)
         });
         assert!((whole - on_track).abs() < 0.01, "{whole:.3} s");
     }
