@@ -102,18 +102,6 @@ pub struct WalkingSettings {
     /// beside the new stance foot as the other lifted, and the last step off `lines`
     /// lifted with the ICP 5.5 cm inside the stance foot and fell after it.
     pub lift_off_icp_tolerance: f64,
-    /// ...and until the stance foot's CMP can still bring the ICP error back to the plan
-    /// by touchdown: held δ off its planned point through a swing of T, it leaves the
-    /// error e^(ωT) e − (e^(ωT) − 1) δ, so δ = e e^(ωT) / (e^(ωT) − 1) must lie this far
-    /// inside the foot's ankle region [m] (negative: off it). Across the foot that region
-    /// is ±2.1 cm (45 N m of ankle roll): on `random-lines` seeds 10 and 21 lifted off the
-    /// end platform 2.9 and 2.4 cm across the reference, within the 3 cm tolerance, were
-    /// 8 and 13 cm beside it at touchdown, and fell after their last step. The wait is
-    /// only while the ICP is this far inside the feet's ankle-feasible support, where
-    /// the CMP can get past it: on flat ground the ICP ends a weight shift near the
-    /// support's front edge, and held there it ran off (the flat walk fell in the test
-    /// suite).
-    pub lift_off_cmp_margin: f64,
     /// Shortest weight shift before a swing that steps up or down [s]. With 0.25 s the
     /// lateral shift was still saturating the stance ankle's roll at lift-off, and the
     /// foot, with no CoP left to lift it, caught the face of a 6 cm block.
@@ -198,7 +186,6 @@ impl Default for WalkingSettings {
             max_settle_time: 0.5,
             settle_divergence: 0.02,
             lift_off_icp_tolerance: 0.03,
-            lift_off_cmp_margin: 0.005,
             restep_off_ankle: true,
             restep_offset: 0.01,
             restep_swing_height: 0.04,
@@ -588,18 +575,6 @@ impl Walking {
         self.icp_plan = self.plan_from(step, start_cmp);
     }
 
-    /// Whether the stance foot of `step` can bring an ICP error `error` (world x, y) at
-    /// lift-off back to the plan by touchdown (see `lift_off_cmp_margin`).
-    fn swing_can_correct(&self, step: usize, error: Vector2<f64>) -> bool {
-        let s = &self.steps[step];
-        let stance = s.side.other().index();
-        let region = ankle_region(&self.footholds[stance], self.settings.cmp_ankle_box);
-        let grow = (self.settings.omega0 * s.swing_time).exp();
-        let in_sole = self.planted[stance].rotation.inverse() * Vector3::new(error.x, error.y, 0.0);
-        let cmp_needed = region.centroid() + in_sole.xy() * (grow / (grow - 1.0));
-        region.signed_distance(&cmp_needed) <= -self.settings.lift_off_cmp_margin
-    }
-
     /// Hold the CMP part way onto the foot that landed for `step - 1` while its foothold
     /// is explored, then go on with `step`.
     fn begin_explore(&mut self, step: usize, time: f64) {
@@ -859,24 +834,16 @@ impl Walking {
                 } else {
                     self.settings.lift_off_icp_tolerance
                 };
-                let error = icp.map(|icp| icp - self.icp_reference(time));
+                let error = icp.map(|icp| (icp - self.icp_reference(time)).norm());
                 if let (Some(e), true) = (error, t_phase >= s.transfer_time) {
-                    self.settle_best_error = self.settle_best_error.min(e.norm());
+                    self.settle_best_error = self.settle_best_error.min(e);
                 }
                 let diverging = poor_stance
                     && error.is_some_and(|e| {
-                        e.norm() > self.settle_best_error + self.settings.settle_divergence
+                        e > self.settle_best_error + self.settings.settle_divergence
                     });
-                let held_in_support = icp.is_some_and(|p| {
-                    let support = self.support_polygon([true, true], self.settings.cmp_ankle_box);
-                    support.signed_distance(&p) <= -self.settings.lift_off_cmp_margin
-                });
-                let on_track = |e: Vector2<f64>| {
-                    e.norm() <= tolerance
-                        && (poor_stance || !held_in_support || self.swing_can_correct(step, e))
-                };
                 let settled = t_phase >= s.transfer_time + self.settings.max_settle_time
-                    || error.is_none_or(on_track)
+                    || error.is_none_or(|e| e <= tolerance)
                     || diverging;
                 let stop = (self.stop_requested && !self.squaring_up)
                     .then(|| self.stop_action(s.side, s, true, time, icp));
@@ -1748,18 +1715,8 @@ mod tests {
     /// The time the right foot lifts off, after the left "lands" where it stands on a
     /// `stance` foothold, with the measured ICP `icp_error(t)` [m] beside the reference.
     fn lift_off_time(stance: FootholdKind, icp_error: impl Fn(f64) -> f64) -> f64 {
-        lift_off_time_with(WalkingSettings::default(), stance, |t| {
-            Vector2::new(0.0, icp_error(t))
-        })
-    }
-
-    fn lift_off_time_with(
-        settings: WalkingSettings,
-        stance: FootholdKind,
-        icp_error: impl Fn(f64) -> Vector2<f64>,
-    ) -> f64 {
         let mut feet = standing_feet();
-        let mut w = Walking::new(settings, &feet, [sole(), sole()], 0.0);
+        let mut w = Walking::new(WalkingSettings::default(), &feet, [sole(), sole()], 0.0);
         let mut first = step(Side::Left, 0.0, 0.12);
         first.foothold_kind = stance;
         w.start_plan(vec![first, step(Side::Right, 0.2, -0.12)], 0.0);
@@ -1768,7 +1725,7 @@ mod tests {
         while t < 5.0 {
             t += dt;
             let reference = w.icp_plan.evaluate(w.plan_time(t)).icp;
-            let icp = reference + icp_error(t);
+            let icp = reference + Vector2::new(0.0, icp_error(t));
             let out = w.step(t, &feet, Some(icp));
             follow_swing(&mut feet, &out, &mut swing_start, t);
             if out.touchdown.is_some() {
@@ -1827,35 +1784,5 @@ mod tests {
             (full - expected).abs() < 0.01,
             "off a full stance lifted at {full:.3} s, expected {expected:.3} s"
         );
-    }
-
-    /// Off a full stance, an ICP error within the tolerance still holds the lift-off while
-    /// the stance foot's CMP could not correct it in the swing: across the foot, where the
-    /// ankle region is narrow, 1.6 cm does; along it, 2 cm does not.
-    #[test]
-    fn a_full_stance_waits_for_an_error_its_cmp_cannot_correct_in_the_swing() {
-        let settings = WalkingSettings {
-            cmp_ankle_box: Some([0.0437, 0.0214]),
-            ..Default::default()
-        };
-        let lift = |e: Vector2<f64>| lift_off_time_with(settings, FootholdKind::Full, move |_| e);
-        let on_track = lift(Vector2::zeros());
-        let along = lift(Vector2::new(0.02, 0.0));
-        let across = lift(Vector2::new(0.0, -0.016));
-        assert!(
-            (along - on_track).abs() < 0.01,
-            "2 cm along lifted at {along:.3} s, on track {on_track:.3} s"
-        );
-        // both weight shifts wait, the first step's (off the right foot) and the second's
-        let waited = on_track + 2.0 * settings.max_settle_time;
-        assert!(
-            (across - waited).abs() < 0.01,
-            "1.6 cm across lifted at {across:.3} s, expected {waited:.3} s"
-        );
-        // without the ankle box the whole sole is the region: 1.6 cm across is correctable
-        let whole = lift_off_time_with(WalkingSettings::default(), FootholdKind::Full, |_| {
-            Vector2::new(0.0, -0.016)
-        });
-        assert!((whole - on_track).abs() < 0.01, "{whole:.3} s");
     }
 }
