@@ -162,22 +162,25 @@ fn plan_inner(
             };
             let mut params = params;
             if outcome.status != PlanStatus::Ok && wide.max_step_width > params.max_step_width {
-                let narrow = outcome;
-                outcome = search(&wide);
-                outcome.expansions += narrow.expansions;
-                if outcome.status == PlanStatus::Ok {
-                    outcome.reason = format!(
+                let widened = search(&wide);
+                let expansions = outcome.expansions + widened.expansions;
+                if widened.status == PlanStatus::Ok {
+                    let reason = format!(
                         "steps up to {:.2} m wide (wide_step_width): none within max_step_width \
                          {:.2} m ({})",
-                        wide.max_step_width, params.max_step_width, narrow.reason
+                        wide.max_step_width, params.max_step_width, outcome.reason
                     );
+                    outcome = widened;
+                    outcome.reason = reason;
                     params = &wide;
                 } else {
+                    // The best partial plan stays the one within the usual width.
                     outcome.reason = format!(
                         "{}; with steps up to {:.2} m wide (wide_step_width): {}",
-                        narrow.reason, wide.max_step_width, outcome.reason
+                        outcome.reason, wide.max_step_width, widened.reason
                     );
                 }
+                outcome.expansions = expansions;
             }
             let mut path = outcome.steps;
             align_path_to_lines(
