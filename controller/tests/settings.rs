@@ -57,7 +57,8 @@ fn the_ankle_rows_setting_takes_its_three_values_and_refuses_others() {
 
 #[test]
 fn the_controller_refuses_a_config_with_a_nan() {
-    let dir = std::env::temp_dir().join(format!("controller-settings-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("controller-settings-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("bad.toml");
     std::fs::write(&path, "[walking]\nrestep_offset = nan\n").unwrap();

@@ -364,7 +364,8 @@ fn the_cli_lists_dumps_and_checks() {
         .output()
         .unwrap();
     assert!(out.status.success());
-    let dir = std::env::temp_dir().join(format!("scenario-cli-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("scenario-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let good = dir.join("point.toml");
     std::fs::write(&good, &out.stdout).unwrap();

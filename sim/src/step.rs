@@ -76,6 +76,24 @@ struct Push {
     point_link: Point3<f64>,
     start_tick: u64,
     end_tick: u64,
+    /// Not yet started: it starts `delay_ticks` after this foot's next lift-off.
+    after_lift_off: Option<LiftOffTrigger>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct LiftOffTrigger {
+    foot: usize,
+    delay_ticks: u64,
+    duration_ticks: u64,
+}
+
+/// When a push starts.
+#[derive(Clone, Copy, Debug)]
+enum PushStart {
+    /// At this sim time [s] (now if it has passed).
+    At(f64),
+    /// This long [s] after the foot's next lift-off.
+    AfterLiftOff { foot: usize, delay: f64 },
 }
 
 /// The simulated world and everything one tick needs, allocated once.
@@ -105,6 +123,10 @@ pub struct Sim {
     feet: [FootTruth; 2],
     pelvis_velocity_prev: Vector3<f64>,
     pushes: Vec<Push>,
+    /// The pushes' summed force this tick, world [N] (SIM_TRUTH).
+    push_force: Vector3<f64>,
+    /// Each foot touched something last tick (lift-off triggers).
+    foot_touching: [bool; 2],
     paused: bool,
     fallen: bool,
     /// Real-time misses, counted by [`crate::io`] and reported in SIM_TRUTH.
@@ -195,6 +217,8 @@ impl Sim {
             feet: Default::default(),
             pelvis_velocity_prev: Vector3::zeros(),
             pushes: Vec::new(),
+            push_force: Vector3::zeros(),
+            foot_touching: [false; 2],
             paused: false,
             fallen: false,
             command_misses: 0,
@@ -266,8 +290,10 @@ impl Sim {
         self.fallen = false;
         self.paused = false;
         self.pushes.clear();
+        self.push_force = Vector3::zeros();
+        self.foot_touching = [false; 2];
         for p in self.scenario.pushes.clone() {
-            self.add_push(&p.body, p.force, p.point, p.time, p.duration)?;
+            self.add_push(&p.body, p.force, p.point, PushStart::At(p.time), p.duration)?;
         }
         self.terrain_version += 1;
         self.observe();
@@ -279,30 +305,48 @@ impl Sim {
         body: &str,
         force: [f64; 3],
         point: [f64; 3],
-        start: f64,
+        start: PushStart,
         duration: f64,
     ) -> Result<(), SimError> {
         let link = self
             .model
             .link_index(body)
             .ok_or_else(|| SimError::UnknownBody(body.to_string()))?;
+        let start_ok = match start {
+            PushStart::At(t) => t.is_finite(),
+            PushStart::AfterLiftOff { foot, delay } => {
+                foot < 2 && delay.is_finite() && delay >= 0.0
+            }
+        };
         if !duration.is_finite()
             || duration < 0.0
             || !force.iter().chain(&point).all(|v| v.is_finite())
-            || !start.is_finite()
+            || !start_ok
         {
             return Err(SimError::BadPush(format!(
-                "force {force:?}, point {point:?}, start {start}, duration {duration}"
+                "force {force:?}, point {point:?}, start {start:?}, duration {duration}"
             )));
         }
         let dt = self.settings.world.dt;
-        let start_tick = (start / dt).round().max(0.0) as u64;
+        let duration_ticks = (duration / dt).round() as u64;
+        let (start_tick, after_lift_off) = match start {
+            PushStart::At(t) => ((t / dt).round().max(0.0) as u64, None),
+            PushStart::AfterLiftOff { foot, delay } => (
+                u64::MAX,
+                Some(LiftOffTrigger {
+                    foot,
+                    delay_ticks: (delay / dt).round() as u64,
+                    duration_ticks,
+                }),
+            ),
+        };
         self.pushes.push(Push {
             link,
             force_world: Vector3::from(force),
             point_link: Point3::from(point),
             start_tick,
-            end_tick: start_tick + (duration / dt).round() as u64,
+            end_tick: start_tick.saturating_add(duration_ticks),
+            after_lift_off,
         });
         Ok(())
     }
@@ -311,11 +355,23 @@ impl Sim {
     pub fn handle_sim_command(&mut self, cmd: &sim_command_t) -> Result<(), SimError> {
         match cmd.command {
             sim_command_t::PUSH => {
-                let now = self.time();
+                let now = PushStart::At(self.time());
                 self.add_push(&cmd.body, cmd.force, cmd.point, now, cmd.duration)
             }
             sim_command_t::PUSH_AT => {
-                let start = self.time().max(cmd.utime as f64 * 1e-6);
+                let start = PushStart::At(self.time().max(cmd.utime as f64 * 1e-6));
+                self.add_push(&cmd.body, cmd.force, cmd.point, start, cmd.duration)
+            }
+            sim_command_t::PUSH_AFTER_LIFT_OFF => {
+                let foot = match cmd.foot {
+                    sim_command_t::LEFT => 0,
+                    sim_command_t::RIGHT => 1,
+                    other => return Err(SimError::BadPush(format!("foot {other}"))),
+                };
+                let start = PushStart::AfterLiftOff {
+                    foot,
+                    delay: cmd.delay,
+                };
                 self.add_push(&cmd.body, cmd.force, cmd.point, start, cmd.duration)
             }
             sim_command_t::RESET => self.reset(),
@@ -434,11 +490,13 @@ impl Sim {
             self.tau_bullet[self.bullet_of[k]] = self.tau[k] - self.damping[k] * self.qd[k];
         }
         self.world.set_joint_torques(&self.tau_bullet);
+        self.push_force = Vector3::zeros();
         for p in &self.pushes {
             if (p.start_tick..p.end_tick).contains(&self.tick) {
                 let point = self.world.link_pose(p.link) * p.point_link;
                 self.world
                     .add_external_force(p.link, &p.force_world, &point);
+                self.push_force += p.force_world;
             }
         }
         let now = self.tick;
@@ -451,6 +509,25 @@ impl Sim {
     }
 
     /// Fills `state` and `truth` from the world's current state.
+    /// Starts the pushes waiting for a foot whose last contact point went this tick.
+    fn start_lift_off_pushes(&mut self) {
+        for foot in 0..2 {
+            let touching = !self.feet[foot].polygon_sole.is_empty();
+            let lift_off = self.foot_touching[foot] && !touching;
+            self.foot_touching[foot] = touching;
+            if !lift_off {
+                continue;
+            }
+            for p in &mut self.pushes {
+                if let Some(trigger) = p.after_lift_off.filter(|t| t.foot == foot) {
+                    p.start_tick = self.tick + trigger.delay_ticks;
+                    p.end_tick = p.start_tick + trigger.duration_ticks;
+                    p.after_lift_off = None;
+                }
+            }
+        }
+    }
+
     fn observe(&mut self) {
         let dt = self.settings.world.dt;
         self.world.joints(&mut self.q_bullet, &mut self.qd_bullet);
@@ -529,9 +606,11 @@ impl Sim {
             .min(self.feet[1].sole_pose_world.translation.z);
         let low = base.pose_world.translation.z - lowest_sole < self.settings.fallen_pelvis_height;
         self.fallen |= low || touched_fall_link;
+        t.push_force = self.push_force.into();
         t.fallen = self.fallen;
         t.paused = self.paused;
         t.command_misses = self.command_misses;
+        self.start_lift_off_pushes();
 
         // ATLAS_STATE: the sensors.
         let st = &mut self.state;

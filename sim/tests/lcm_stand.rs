@@ -131,7 +131,8 @@ fn edge_scenario_file() -> std::path::PathBuf {
         .platform("platform", [-0.3, 0.3], [-0.3, -0.03], 0.06)
         .build()
         .unwrap();
-    let path = std::env::temp_dir().join(format!("foothold-sim-edge-{}.toml", std::process::id()));
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("foothold-sim-edge-{}.toml", std::process::id()));
     std::fs::write(&path, scenario::to_toml_string(&s).unwrap()).unwrap();
     path
 }

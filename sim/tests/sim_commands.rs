@@ -86,6 +86,60 @@ fn a_push_at_a_sim_time_waits_for_it() {
     assert!(sim.truth.com_velocity[1] - v1 < -0.3 * expected);
 }
 
+/// PUSH_AFTER_LIFT_OFF waits for the foot's last true contact point to go, then starts
+/// `delay` later and lasts `duration`, as SIM_TRUTH's push_force shows. The robot is
+/// lifted off the ground by an upward push on the pelvis.
+#[test]
+fn a_push_after_lift_off_starts_its_delay_after_the_foot_leaves() {
+    let (mut sim, mut pd) = sim_on_flat();
+    run(&mut sim, &mut pd, 500);
+    let lateral = sim_command_t {
+        command: sim_command_t::PUSH_AFTER_LIFT_OFF,
+        body: "pelvis".into(),
+        force: [0.0, 100.0, 0.0],
+        duration: 0.05,
+        foot: sim_command_t::LEFT,
+        delay: 0.03,
+        ..Default::default()
+    };
+    sim.handle_sim_command(&lateral).unwrap();
+    run(&mut sim, &mut pd, 200);
+    assert_eq!(sim.truth.push_force, [0.0; 3], "started with the foot down");
+    let weight = sim.model().total_mass() * 9.81;
+    let lift = sim_command_t {
+        command: sim_command_t::PUSH,
+        body: "pelvis".into(),
+        force: [0.0, 0.0, 1.5 * weight],
+        duration: 0.3,
+        ..Default::default()
+    };
+    sim.handle_sim_command(&lift).unwrap();
+    let (mut lift_off, mut start, mut end) = (None, None, None);
+    for _ in 0..400 {
+        run(&mut sim, &mut pd, 1);
+        let tick = sim.tick();
+        if lift_off.is_none() && sim.truth.feet[0].num_vertices == 0 {
+            lift_off = Some(tick);
+        }
+        let pushing = sim.truth.push_force[1] != 0.0;
+        if pushing && start.is_none() {
+            start = Some(tick);
+        }
+        if !pushing && start.is_some() && end.is_none() {
+            end = Some(tick);
+        }
+    }
+    let lift_off = lift_off.expect("the left foot never left the ground");
+    let start = start.expect("no lateral push after the lift-off");
+    let end = end.expect("the lateral push never ended");
+    eprintln!("lift-off at tick {lift_off}, push from {start} to {end}");
+    // The truth of tick k shows the step from k - 1 to k.
+    assert_eq!(start - 1 - lift_off, 30, "delay");
+    assert_eq!(end - start, 50, "duration");
+    let bad = sim_command_t { foot: 2, ..lateral };
+    assert!(sim.handle_sim_command(&bad).is_err());
+}
+
 #[test]
 fn reset_returns_the_start_exactly_and_pause_freezes() {
     let (mut sim, mut pd) = sim_on_flat();

@@ -28,6 +28,9 @@ pub struct Session {
     /// Controller statuses received, when `keep_statuses` is set.
     pub statuses: Vec<controller_status_t>,
     pub keep_statuses: bool,
+    /// Sim times [s] of the truths that show a push (SIM_TRUTH's push_force), as
+    /// [first, last] spans.
+    pub pushes: Vec<[f64; 2]>,
 }
 
 /// Set to a directory, this makes every session a test starts record its LCM traffic
@@ -155,6 +158,7 @@ impl Session {
             fell: false,
             statuses: Vec::new(),
             keep_statuses: false,
+            pushes: Vec::new(),
         })
     }
 
@@ -170,6 +174,16 @@ impl Session {
             let z = r.msg.pelvis_pose.translation.z;
             self.min_pelvis_z = self.min_pelvis_z.min(z);
             self.fell |= r.msg.fallen;
+            if r.msg.push_force.iter().any(|f| *f != 0.0) {
+                let t = r.msg.utime as f64 * 1e-6;
+                let previous = self.truth.as_ref().map(|p| p.push_force);
+                match self.pushes.last_mut() {
+                    Some(span) if previous.is_some_and(|f| f.iter().any(|f| *f != 0.0)) => {
+                        span[1] = t
+                    }
+                    _ => self.pushes.push([t, t]),
+                }
+            }
             self.truth = Some(r.msg);
         }
         while let Ok(r) = self.status_rx.try_recv() {
@@ -265,15 +279,24 @@ impl Session {
         Ok(())
     }
 
-    /// A push on the pelvis as `push`, starting at sim time `start` [s] (PUSH_AT).
-    pub fn push_at(&self, force: [f64; 3], duration: f64, start: f64) -> Result<()> {
+    /// A push on the pelvis as `push`, starting `delay` [s] after the next lift-off of
+    /// `foot` (0 left, 1 right) by the sim's true contact (PUSH_AFTER_LIFT_OFF): at a set
+    /// phase of a swing however late this process reads the session.
+    pub fn push_after_lift_off(
+        &self,
+        force: [f64; 3],
+        duration: f64,
+        foot: usize,
+        delay: f64,
+    ) -> Result<()> {
         let msg = sim_command_t {
-            utime: (start * 1e6).round() as i64,
-            command: sim_command_t::PUSH_AT,
+            command: sim_command_t::PUSH_AFTER_LIFT_OFF,
             body: "pelvis".into(),
             force,
-            point: [0.0; 3],
             duration,
+            foot: [sim_command_t::LEFT, sim_command_t::RIGHT][foot],
+            delay,
+            ..Default::default()
         };
         self.lcm.publish("SIM_COMMAND", &msg)?;
         Ok(())

@@ -14,7 +14,8 @@ fn plan_to_file(s: &Session, tag: &str) -> Result<PathBuf> {
 
 /// `foothold plan --goal GOAL`, saved to a file of this test's own.
 fn plan_goal_to_file(s: &Session, tag: &str, goal: &str) -> Result<PathBuf> {
-    let dir = std::env::temp_dir().join(format!("foothold-operator-{tag}-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("foothold-operator-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
     let plan_file = dir.join("plan.json");
     let plan_png = dir.join("plan.png");

@@ -297,67 +297,100 @@ fn edges_nobody_knew_of_are_found_by_exploration() -> Result<()> {
 }
 
 /// Must-show (d): on `lines`, in single support on an edge, a lateral push (150 N for
-/// 0.1 s, or `FOOTHOLD_PUSH_N`); the robot recovers by lunging: CONTROLLER_STATUS shows the
-/// desired CMP outside the support (the stance line) while it does, and the walk goes on
-/// four more steps. Session 15 (lunging from the push, none just after a landing on a
-/// line): 20 of 20 runs lunged and walked on; with lunging off 3 of 4 fell and the
-/// fourth walked on without it. At 140 N 28 of 28 lunged and walked on, but 4 of 4 did
-/// also with lunging off.
+/// 0.1 s, or `FOOTHOLD_PUSH_N` and `FOOTHOLD_PUSH_S`); the robot recovers by lunging:
+/// CONTROLLER_STATUS shows the desired CMP outside the support (the stance line) while it
+/// does, and the walk goes on four more steps. Session 15 (lunging from the push, none
+/// just after a landing on a line): 20 of 20 runs lunged and walked on; with lunging off
+/// 3 of 4 fell and the fourth walked on without it. At 140 N 28 of 28 lunged and walked
+/// on, but 4 of 4 did also with lunging off. Session 30, 0.042 s into the swing: 6 of 6
+/// lunged, the ICP error peaking at 4.3 to 4.7 cm; 150 N for 0.15 s 10 of 10 (5.5 to
+/// 6.0 cm), but 200 N for 0.15 s fell 2 of 2 and 250 N for 0.1 s 1 of 2.
 #[test]
 fn a_lateral_push_on_a_line_stance_is_recovered_by_lunging() -> Result<()> {
     let force: f64 = std::env::var("FOOTHOLD_PUSH_N").map_or(Ok(150.0), |v| v.parse())?;
+    let duration: f64 = std::env::var("FOOTHOLD_PUSH_S").map_or(Ok(0.1), |v| v.parse())?;
     // Later in the 0.44 s swing the ICP error stays under the lunge threshold
     // (`hinge_push_icp_error`) until the landing, which alone recovers: at 0.15 s 2 of 4
     // runs lunged, at 0.2 s none of 4 (all 8 walked on).
-    let phase: f64 = std::env::var("FOOTHOLD_PUSH_PHASE").map_or(Ok(0.05), |v| v.parse())?;
-    let duration = 0.1;
+    let delay: f64 = std::env::var("FOOTHOLD_PUSH_DELAY").map_or(Ok(0.04), |v| v.parse())?;
     let (mut s, _, _) = walk_to_the_goal("lines")?;
 
-    // Push once, `phase` s (sim time) into a swing off an explored edge, towards the swing
-    // foot's side. Judged until four landings after the push: the recovery, not the rest of
-    // the walk (whose whole-walk rate is the benchmark's `lines` row).
-    let pushed: std::cell::Cell<Option<(f64, usize)>> = std::cell::Cell::new(None);
+    // The sim pushes `delay` after a lift-off by its true contact, so the push lands at the
+    // same phase of the swing however late this process reads the session (a push timed
+    // from CONTROLLER_STATUS came late under the full suite's load, and then needed no
+    // lunge). Armed in the swing of step 4 or later for the stance foot's next lift-off,
+    // so the push comes in the next swing, with the foot now swinging on its new edge,
+    // towards the side of the foot then swinging. Judged until four landings after the
+    // push: the recovery, not the rest of the walk (the benchmark's `lines` row).
+    let armed: std::cell::Cell<Option<usize>> = std::cell::Cell::new(None);
+    let pushed: std::cell::Cell<Option<f64>> = std::cell::Cell::new(None);
     let recovered = |l: &[Landing]| {
         pushed
             .get()
-            .is_some_and(|(t, _)| l.iter().filter(|l| l.time > t).count() >= 4)
+            .is_some_and(|t| l.iter().filter(|l| l.time > t).count() >= 4)
     };
     let (landings, statuses) = walk_to_the_end(&mut s, 90.0, recovered, |s| {
+        if pushed.get().is_none() {
+            pushed.set(s.pushes.first().map(|span| span[0]));
+        }
         let Some(st) = &s.status else { return Ok(()) };
-        if pushed.get().is_some() || st.state_name != "swing" || st.step_index < 5 {
+        if armed.get().is_some() || st.state_name != "swing" || st.step_index < 4 {
             return Ok(());
         }
         let stance: Vec<usize> = (0..2).filter(|&k| st.feet[k].in_contact).collect();
-        let on_line = |k: usize| {
-            st.feet[k].current_foothold.kind == foothold_t::KIND_LINE
-                && st.feet[k].exploration_phase == foot_status_t::EXPLORE_DONE
-        };
         if let [k] = stance[..] {
-            if on_line(k) {
-                // statuses come in order, one a tick: this one is the swing's first
-                let start = st.utime as f64 * 1e-6 + phase;
-                ensure!(
-                    s.time() + 0.02 < start,
-                    "the sim ran on to {:.3} s, past the push at {start:.3} s",
-                    s.time()
-                );
-                let towards_swing = if k == 0 { -1.0 } else { 1.0 };
-                s.push_at([0.0, towards_swing * force, 0.0], duration, start)?;
-                pushed.set(Some((start, k)));
-            }
+            let towards_lifting_foot = if k == 0 { 1.0 } else { -1.0 };
+            let push = [0.0, towards_lifting_foot * force, 0.0];
+            s.push_after_lift_off(push, duration, k, delay)?;
+            armed.set(Some(k));
         }
         Ok(())
     })?;
-    let (t_push, stance) = pushed
+    let lifting = armed
         .get()
-        .context("never in single support on an explored edge")?;
+        .context("never in single support from step 4 on")?;
+    let t_push = pushed
+        .get()
+        .context("armed, but no push in SIM_TRUTH: the foot never lifted off")?;
+    let stance = 1 - lifting;
+    // The push came in a swing of the armed foot, with the other foot on an explored edge.
+    let at_push = statuses
+        .iter()
+        .find(|st| st.utime as f64 * 1e-6 >= t_push)
+        .context("no CONTROLLER_STATUS at the push")?;
+    let f = &at_push.feet[stance];
+    ensure!(
+        at_push.state_name == "swing"
+            && f.in_contact
+            && !at_push.feet[lifting].in_contact
+            && f.current_foothold.kind == foothold_t::KIND_LINE
+            && f.exploration_phase == foot_status_t::EXPLORE_DONE,
+        "at the push ({t_push:.3} s) the controller was in `{}`, the stance foot's foothold \
+         of kind {} (exploration phase {}): not single support on an explored edge",
+        at_push.state_name,
+        f.current_foothold.kind,
+        f.exploration_phase
+    );
+    let swing_start = statuses
+        .iter()
+        .rev()
+        .filter(|st| st.utime as f64 * 1e-6 <= t_push)
+        .take_while(|st| st.state_name == "swing")
+        .last()
+        .map_or(t_push, |st| st.utime as f64 * 1e-6);
     let after = landings.iter().filter(|l| l.time > t_push).count();
     ensure!(after >= 4, "only {after} landings after the push");
     // The recovery in CONTROLLER_STATUS: lunging, the CMP outside the stance line.
     let mut outside_max: f64 = 0.0;
     let mut lunged = false;
+    let mut icp_error_max: f64 = 0.0;
     for st in &statuses {
         let t = st.utime as f64 * 1e-6;
+        if t >= t_push && t <= t_push + 1.0 && st.feet.iter().filter(|f| f.in_contact).count() == 1
+        {
+            let e = (st.icp[0] - st.icp_desired[0]).hypot(st.icp[1] - st.icp_desired[1]);
+            icp_error_max = icp_error_max.max(e);
+        }
         if t < t_push || t > t_push + 1.0 || !st.lunging {
             continue;
         }
@@ -378,10 +411,13 @@ fn a_lateral_push_on_a_line_stance_is_recovered_by_lunging() -> Result<()> {
         outside_max = outside_max.max(distance_to_segment(st.cmp_desired, &line));
     }
     eprintln!(
-        "push {force} N for {duration} s at {t_push:.2} s on the {} stance: lunged {lunged}, \
-         CMP up to {:.1} cm outside the stance line",
+        "push {force} N for {duration} s at {t_push:.3} s, {:.3} s into the swing, on the {} \
+         stance: lunged {lunged}, \
+         CMP up to {:.1} cm outside the stance line, ICP error up to {:.1} cm in that single support",
+        t_push - swing_start,
         ["left", "right"][stance],
-        outside_max * 1e2
+        outside_max * 1e2,
+        icp_error_max * 1e2
     );
     ensure!(lunged, "no lunging after the push");
     ensure!(
@@ -552,7 +588,8 @@ fn plan_steps_and_commit(
     name: &str,
     steps: &[(&str, f64, f64, f64)],
 ) -> Result<String> {
-    let dir = std::env::temp_dir().join(format!("foothold-{name}-steps-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("foothold-{name}-steps-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
     let json: Vec<String> = steps
         .iter()
@@ -586,7 +623,8 @@ fn walk_to_the_goal(name: &str) -> Result<(Session, scenario::Goal, serde_json::
         .with_context(|| format!("{name} has a goal"))?;
     let mut s = Session::start_with(name, 100.0, &[], true)?;
     s.wait_standing(1.0)?;
-    let dir = std::env::temp_dir().join(format!("foothold-{name}-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("foothold-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
     let plan_file = dir.join("plan.json");
     let plan_arg = plan_file.to_str().context("temp path is UTF-8")?;

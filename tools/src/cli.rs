@@ -239,8 +239,21 @@ pub struct PushArgs {
     pub point: [f64; 3],
     /// Start at this sim time [s] instead of now (a push at a set instant of a
     /// lockstep run); a time already past starts it at once.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "after_lift_off")]
     pub at: Option<f64>,
+    /// Start `--delay` s after this foot's next lift-off, by the sim's true contact (a
+    /// push at a set phase of the next swing of that foot).
+    #[arg(long, value_enum)]
+    pub after_lift_off: Option<Foot>,
+    /// Delay after the lift-off [s], with `--after-lift-off`.
+    #[arg(long, default_value_t = 0.0, requires = "after_lift_off")]
+    pub delay: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Foot {
+    Left,
+    Right,
 }
 
 #[derive(Debug, Args)]

@@ -24,7 +24,7 @@ use lcmtypes::foothold::{
 };
 use lcmtypes::Message;
 
-use crate::cli::{CommitArgs, PlanArgs, PushArgs, StopArgs};
+use crate::cli::{CommitArgs, Foot, PlanArgs, PushArgs, StopArgs};
 use crate::util::wall_us;
 
 pub const FOOTSTEP_PLAN_REQUEST: &str = "FOOTSTEP_PLAN_REQUEST";
@@ -495,11 +495,19 @@ pub fn push(lcm_url: &str, args: PushArgs) -> Result<()> {
     if args.at.is_some_and(|t| !(t.is_finite() && t >= 0.0)) {
         bail!("--at must be a sim time in seconds, 0 or more");
     }
+    if !(args.delay.is_finite() && args.delay >= 0.0) {
+        bail!("--delay must be a number of seconds, 0 or more");
+    }
     let mut bus = OperatorBus::open(lcm_url)?;
     bus.pump(Duration::from_millis(200))?;
-    let (utime, command) = match args.at {
-        Some(t) => ((t * 1e6).round() as i64, sim_command_t::PUSH_AT),
-        None => (bus.sim_utime(), sim_command_t::PUSH),
+    let (utime, command) = match (args.at, args.after_lift_off) {
+        (Some(t), _) => ((t * 1e6).round() as i64, sim_command_t::PUSH_AT),
+        (None, Some(_)) => (bus.sim_utime(), sim_command_t::PUSH_AFTER_LIFT_OFF),
+        (None, None) => (bus.sim_utime(), sim_command_t::PUSH),
+    };
+    let foot = match args.after_lift_off {
+        Some(Foot::Right) => sim_command_t::RIGHT,
+        _ => sim_command_t::LEFT,
     };
     let msg = sim_command_t {
         utime,
@@ -508,12 +516,18 @@ pub fn push(lcm_url: &str, args: PushArgs) -> Result<()> {
         force: args.force,
         point: args.point,
         duration: args.duration,
+        foot,
+        delay: args.delay,
     };
     bus.lcm
         .publish(SIM_COMMAND, &msg)
         .context("publishing SIM_COMMAND")?;
+    let when = match args.after_lift_off {
+        Some(f) => format!(", {} s after the next {f:?} lift-off", args.delay).to_lowercase(),
+        None => String::new(),
+    };
     eprintln!(
-        "push {:?} N on {} for {} s",
+        "push {:?} N on {} for {} s{when}",
         msg.force, msg.body, msg.duration
     );
     Ok(())

@@ -233,7 +233,8 @@ fn png_size(bytes: &[u8]) -> (u32, u32) {
 #[test]
 fn plan_commit_stop_push_against_a_session() {
     let port = 17830;
-    let dir = std::env::temp_dir().join(format!("foothold-operator-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("foothold-operator-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let stop = Arc::new(AtomicBool::new(false));
     let seen = Arc::new(Mutex::new(Seen::default()));
@@ -365,6 +366,27 @@ fn plan_commit_stop_push_against_a_session() {
         String::from_utf8_lossy(&out.stderr)
     );
     wait_for(&seen, "SIM_COMMAND at a sim time", |s| s.pushes.len() >= 2);
+    let out = foothold(
+        port,
+        &[
+            "push",
+            "0,60,0",
+            "--duration",
+            "0.1",
+            "--after-lift-off",
+            "right",
+            "--delay",
+            "0.05",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "push --after-lift-off: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    wait_for(&seen, "SIM_COMMAND after a lift-off", |s| {
+        s.pushes.len() >= 3
+    });
 
     stop.store(true, Ordering::Relaxed);
     session.join().unwrap();
@@ -383,6 +405,10 @@ fn plan_commit_stop_push_against_a_session() {
     assert_eq!(at.command, sim_command_t::PUSH_AT);
     assert_eq!(at.utime, 12_500_000, "the start sim time rides in utime");
     assert_eq!(at.force, [0.0, 60.0, 0.0]);
+    let lift_off = &s.pushes[2];
+    assert_eq!(lift_off.command, sim_command_t::PUSH_AFTER_LIFT_OFF);
+    assert_eq!(lift_off.foot, sim_command_t::RIGHT);
+    assert_eq!(lift_off.delay, 0.05);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -398,4 +424,24 @@ fn no_session_is_a_clear_error_within_the_timeout() {
     assert!(!out.status.success());
     let out = foothold(17831, &["push", "1,2,3", "--duration", "-1"]);
     assert!(!out.status.success());
+    // a delay needs a lift-off to count from, and cannot be negative
+    let out = foothold(
+        17831,
+        &["push", "1,2,3", "--duration", "1", "--delay", "0.1"],
+    );
+    assert!(!out.status.success());
+    let out = foothold(
+        17831,
+        &[
+            "push",
+            "1,2,3",
+            "--duration",
+            "1",
+            "--after-lift-off",
+            "left",
+            "--delay=-1",
+        ],
+    );
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--delay"));
 }

@@ -85,7 +85,8 @@ fn poll_until(
 
 #[test]
 fn killed_process_is_restarted_and_crash_loop_gives_up() {
-    let dir = std::env::temp_dir().join(format!("foothold-session-lib-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("foothold-session-lib-{}", std::process::id()));
     let specs = vec![
         ProcessSpec::new("sleeper", "/bin/sleep")
             .args(["30"])
@@ -197,7 +198,8 @@ fn launch(
     tag: &str,
     kill_timeout: &str,
 ) -> (Launcher, mpsc::Receiver<String>, std::path::PathBuf) {
-    let dir = std::env::temp_dir().join(format!("foothold-session-{tag}-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("foothold-session-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("session.toml");
     std::fs::write(&file, toml).unwrap();

@@ -29,7 +29,8 @@ fn bin_dir() -> PathBuf {
 #[test]
 fn run_walks_the_default_scenario_and_reports() {
     let bins = bin_dir();
-    let run_dir = std::env::temp_dir().join(format!("foothold-walk-{}", std::process::id()));
+    let run_dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("foothold-walk-{}", std::process::id()));
     let out = Command::new(env!("CARGO_BIN_EXE_foothold"))
         .args([
             "--lcm-url",
