@@ -176,6 +176,17 @@ pub enum LogCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Summarise a walking session from its log, as `run` does at its end: steps, falls,
+    /// and each exploration's foothold against SIM_TRUTH's true contact.
+    Summary {
+        file: PathBuf,
+        /// The session's scenario (name, `family:seed` or TOML file), for its goal.
+        #[arg(long)]
+        scenario: Option<String>,
+        /// Output as JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Export a log to JSON Lines, one decoded event per line.
     Export {
         file: PathBuf,

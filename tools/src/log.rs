@@ -80,6 +80,28 @@ pub fn run(lcm_url: &str, cmd: LogCommand) -> Result<()> {
             }
             Ok(())
         }
+        LogCommand::Summary {
+            file,
+            scenario,
+            json,
+        } => {
+            let goal = match &scenario {
+                Some(name) => scenario::load(name)
+                    .with_context(|| format!("--scenario {name}"))?
+                    .goal
+                    .map(|g| [g.x, g.y, g.yaw]),
+                None => None,
+            };
+            let name = scenario.as_deref().unwrap_or("(unnamed)");
+            let summary = crate::summary::summarize_log(&file, name, goal)
+                .with_context(|| format!("summarising {}", file.display()))?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&summary)?);
+            } else {
+                print!("{}", crate::summary::text(&summary));
+            }
+            Ok(())
+        }
         LogCommand::Export {
             file,
             output,

@@ -183,23 +183,41 @@ fn nearest_truth(truth: &[sim_truth_t], utime: i64) -> Option<&sim_truth_t> {
 /// Below this normal force a foot's true contact is not its support [N].
 const LOADED: f64 = 150.0;
 
+/// The first instants of a landing are not the foothold [µs]: the foot, still pitched,
+/// touched with its toe box (3.6 cm past the main sole's front edge) for up to 0.03 s at
+/// the end platform's rim, making the true contact bigger than the sole (318 cm² against
+/// the sole's 304). The detectors wait as long (DESIGN §4: detection starts 0.05 s after
+/// touchdown).
+const LANDING_SETTLE_US: i64 = 50_000;
+
 /// The true contact of foot `side` over `from..=to` (sole frame): the hull of every
 /// contact vertex while the foot carried at least `LOADED`, since Bullet's manifold may
-/// hold 3 of a post's 4 corners at a time; the contact nearest `to` when it never did.
+/// hold 3 of a post's 4 corners at a time, from `LANDING_SETTLE_US` after it was first
+/// loaded (all of them when none is that late); the contact nearest `to` when it never
+/// was.
 fn true_contact(truth: &[sim_truth_t], side: usize, from: i64, to: i64) -> Vec<[f64; 2]> {
     // the series is in time order, as `nearest_truth` has it
     let window = &truth[truth.partition_point(|m| m.utime < from)..];
-    let loaded: Vec<(f64, f64)> = window[..window.partition_point(|m| m.utime <= to)]
+    let loaded: Vec<&sim_truth_t> = window[..window.partition_point(|m| m.utime <= to)]
         .iter()
         .filter(|m| m.feet[side].normal_force >= LOADED)
-        .flat_map(|m| m.feet[side].vertices.iter().map(|v| (v[0], v[1])))
         .collect();
-    if loaded.is_empty() {
+    let Some(first) = loaded.first() else {
         return nearest_truth(truth, to)
             .map(|t| t.feet[side].vertices.clone())
             .unwrap_or_default();
-    }
-    convex_hull(loaded)
+    };
+    let settled = first.utime + LANDING_SETTLE_US;
+    let late = loaded.partition_point(|m| m.utime < settled);
+    let samples = if late < loaded.len() {
+        &loaded[late..]
+    } else {
+        &loaded[..]
+    };
+    let points = samples
+        .iter()
+        .flat_map(|m| m.feet[side].vertices.iter().map(|v| (v[0], v[1])));
+    convex_hull(points.collect())
         .into_iter()
         .map(|(x, y)| [x, y])
         .collect()
@@ -656,6 +674,41 @@ mod tests {
         assert!((r.final_mid_feet.unwrap()[0] - 0.5).abs() < 1e-12);
         assert!((r.distance_to_goal_m.unwrap() - 0.5).abs() < 1e-12);
         assert!(text(&r).contains("steps 3 of 4"));
+    }
+
+    /// A landing's toe touch in its first 0.05 s is not the foothold; what the foot
+    /// touches after it is.
+    #[test]
+    fn the_landing_instants_are_not_the_true_contact() {
+        let main_box = [
+            [-0.09, -0.067],
+            [0.1365, -0.067],
+            [0.1365, 0.067],
+            [-0.09, 0.067],
+        ];
+        let toe = [[0.1725, -0.04], [0.1725, 0.04]];
+        let truth: Vec<sim_truth_t> = (0..20)
+            .map(|k: i64| {
+                let mut t = sim_truth_t {
+                    utime: k * 10_000,
+                    ..Default::default()
+                };
+                let f = &mut t.feet[0];
+                f.normal_force = 1500.0;
+                f.vertices = main_box.to_vec();
+                if k < 4 {
+                    f.vertices.extend_from_slice(&toe);
+                }
+                f.num_vertices = f.vertices.len() as i32;
+                t
+            })
+            .collect();
+        let hull = true_contact(&truth, 0, 0, 190_000);
+        let area = polygon_area(&polygon(&hull)).abs();
+        assert!((area - 0.2265 * 0.134).abs() < 1e-12, "{hull:?}");
+        // a window inside the landing's first instants keeps them
+        let early = true_contact(&truth, 0, 0, 30_000);
+        assert_eq!(early.len(), 6, "{early:?}");
     }
 
     #[test]
