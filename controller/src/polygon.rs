@@ -22,6 +22,10 @@ impl Default for ConvexPolygon {
     }
 }
 
+/// The grid hull vertices are put on [m]: far below any foothold's detail, far above
+/// a transform's rounding error.
+const HULL_GRID: f64 = 1e-9;
+
 fn cross(o: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
     (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
 }
@@ -41,6 +45,13 @@ impl ConvexPolygon {
             n += 1;
         }
         let pts = &mut pts[..n];
+        // On a grid, so points a rounding error apart in x (one transformed edge's
+        // corners) sort by y: sorted by their noise, a vertical edge's corners were
+        // taken out of order, and the hull of two side-by-side boxes lost up to half its
+        // area.
+        for p in pts.iter_mut() {
+            *p = p.map(|c| (c / HULL_GRID).round() * HULL_GRID);
+        }
         pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
         let mut hull = [Vector2::zeros(); 4 * MAX_VERTICES + 1];
         let mut k = 0;
@@ -353,6 +364,39 @@ mod tests {
         assert_eq!(l.len(), 2);
         assert_eq!(l.area(), 0.0);
         assert!((l.closest_point(&v(0.2, 0.0)) - v(0.1, 0.1)).norm() < 1e-12);
+    }
+
+    /// Two ankle boxes side by side, their corners a rounding error off (as after a
+    /// transform): the hull is the rectangle around both. Until session 30 the corners
+    /// of one vertical edge sorted by that error, and up to 156 cm² of 243 were lost.
+    #[test]
+    fn the_hull_of_corners_a_rounding_error_apart_keeps_every_corner() {
+        let mut seed: u64 = 7;
+        let mut noise = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * 1e-17
+        };
+        let corners = [
+            (-0.0437, -0.0669),
+            (0.0214, -0.0669),
+            (0.0214, 0.0669),
+            (-0.0437, 0.0669),
+        ];
+        let mut worst: f64 = 0.0;
+        for _ in 0..2000 {
+            let mut points = Vec::new();
+            for centre_y in [0.12, -0.12] {
+                for (x, y) in corners {
+                    points.push(v(x + noise(), centre_y + y + noise()));
+                }
+            }
+            let hull = ConvexPolygon::hull(&points);
+            worst = worst.max((hull.area() - 0.0651 * 0.3738).abs());
+            assert_eq!(hull.len(), 4, "{:?}", hull.vertices());
+        }
+        assert!(worst < 1e-12, "area off by {worst}");
     }
 
     #[test]
