@@ -24,8 +24,8 @@
 //! listed: some seeds are far harder than others, so two trials compare best seed by seed.
 
 use anyhow::{bail, Context, Result};
-use foothold_tests::bin_path;
 use foothold_tests::success_rate::wilson_interval;
+use foothold_tests::{bin_path, private_lcm_url};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -168,7 +168,7 @@ impl Options {
     }
 }
 
-fn run_one(row: &Row, run: usize, port: u16, opts: &Options) -> Result<Outcome> {
+fn run_one(row: &Row, run: usize, opts: &Options) -> Result<Outcome> {
     let dir = std::env::temp_dir().join(format!(
         "foothold-bench-{}-{}-{run}",
         std::process::id(),
@@ -187,7 +187,9 @@ fn run_one(row: &Row, run: usize, port: u16, opts: &Options) -> Result<Outcome> 
     let session = session_file(&dir, &scenario, row, opts)?;
     let run_dir = dir.join("run");
     let out = Command::new(bin_path("foothold")?)
-        .args(["--lcm-url", &format!("udpm://239.255.76.67:{port}?ttl=0")])
+        // A port the kernel gave no one else: two benches side by side once shared a
+        // fixed one, and a `point` run walked on a `lines-unknown` session's traffic.
+        .args(["--lcm-url", &private_lcm_url()?])
         .args([
             "run",
             "--no-tui",
@@ -290,8 +292,38 @@ fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
+/// Options that take a value, and switches (`--bench` is cargo's).
+const VALUE_OPTIONS: [&str; 7] = [
+    "--runs",
+    "--parallel",
+    "--first-seed",
+    "--controller-config",
+    "--poor-stance-swing-time",
+    "--short-line-cost",
+    "--rows",
+];
+const SWITCHES: [&str; 2] = ["--keep-logs", "--bench"];
+
+const USAGE: &str = "partial_footholds [--runs N] [--rows a,b] [--parallel K] [--keep-logs] \
+[--first-seed K] [--controller-config FILE] [--poor-stance-swing-time T] [--short-line-cost C]
+(see the top of tests/benches/partial_footholds.rs)";
+
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "--help" || a == "-h") {
+        println!("{USAGE}");
+        return Ok(());
+    }
+    // An unknown option is refused: ignored, `--help` once ran every row.
+    let mut rest = args.iter();
+    while let Some(a) = rest.next() {
+        if VALUE_OPTIONS.contains(&a.as_str()) {
+            rest.next()
+                .with_context(|| format!("{a} needs a value\n{USAGE}"))?;
+        } else if !SWITCHES.contains(&a.as_str()) {
+            bail!("unknown option {a:?}\n{USAGE}");
+        }
+    }
     let value = |flag: &str| {
         args.iter()
             .position(|a| a == flag)
@@ -332,7 +364,7 @@ fn main() -> Result<()> {
     let results: Mutex<Vec<RowResults>> = Mutex::new(rows.iter().map(|_| Vec::new()).collect());
     let next = Mutex::new(0usize);
     std::thread::scope(|scope| {
-        for worker in 0..parallel {
+        for _ in 0..parallel {
             let (rows, jobs, results, next, bar, opts) =
                 (&rows, &jobs, &results, &next, &bar, &opts);
             scope.spawn(move || loop {
@@ -344,8 +376,7 @@ fn main() -> Result<()> {
                 };
                 let Some(&(r, k)) = jobs.get(i) else { break };
                 bar.set_message(format!("{} #{k}", rows[r].name));
-                let port = 17900 + 10 * worker as u16 + (i % 10) as u16;
-                let o = run_one(rows[r], k, port, opts);
+                let o = run_one(rows[r], k, opts);
                 results.lock().unwrap()[r].push((k, o));
                 bar.inc(1);
             });

@@ -413,7 +413,8 @@ fn a_lateral_push_on_a_line_stance_is_recovered_by_lunging() -> Result<()> {
     eprintln!(
         "push {force} N for {duration} s at {t_push:.3} s, {:.3} s into the swing, on the {} \
          stance: lunged {lunged}, \
-         CMP up to {:.1} cm outside the stance line, ICP error up to {:.1} cm in that single support",
+         CMP up to {:.1} cm outside the stance line, ICP error up to {:.1} cm in single support \
+         within 1 s",
         t_push - swing_start,
         ["left", "right"][stance],
         outside_max * 1e2,
