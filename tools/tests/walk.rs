@@ -77,5 +77,28 @@ fn run_walks_the_default_scenario_and_reports() {
             run_dir.display()
         );
     }
+    // `foothold log summary` says the same of the session's log.
+    let scenario = s["scenario"]
+        .as_str()
+        .expect("the summary names its scenario");
+    let again = Command::new(env!("CARGO_BIN_EXE_foothold"))
+        .args(["log", "summary", "--json", "--scenario", scenario])
+        .arg(run_dir.join("session.lcmlog"))
+        .output()
+        .expect("foothold log summary runs");
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    let again: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
+    for key in [
+        "steps_planned",
+        "steps_taken",
+        "falls",
+        "distance_to_goal_m",
+    ] {
+        assert_eq!(again[key], s[key], "{key}");
+    }
     let _ = std::fs::remove_dir_all(&run_dir);
 }
