@@ -520,8 +520,8 @@ impl Sim {
             }
             for p in &mut self.pushes {
                 if let Some(trigger) = p.after_lift_off.filter(|t| t.foot == foot) {
-                    p.start_tick = self.tick + trigger.delay_ticks;
-                    p.end_tick = p.start_tick + trigger.duration_ticks;
+                    p.start_tick = self.tick.saturating_add(trigger.delay_ticks);
+                    p.end_tick = p.start_tick.saturating_add(trigger.duration_ticks);
                     p.after_lift_off = None;
                 }
             }

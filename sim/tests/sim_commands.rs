@@ -103,6 +103,14 @@ fn a_push_after_lift_off_starts_its_delay_after_the_foot_leaves() {
         ..Default::default()
     };
     sim.handle_sim_command(&lateral).unwrap();
+    // A delay past any run's end is accepted and never starts (no overflow).
+    let far = sim_command_t {
+        force: [1.0, 0.0, 0.0],
+        foot: sim_command_t::RIGHT,
+        delay: 1e300,
+        ..lateral.clone()
+    };
+    sim.handle_sim_command(&far).unwrap();
     run(&mut sim, &mut pd, 200);
     assert_eq!(sim.truth.push_force, [0.0; 3], "started with the foot down");
     let weight = sim.model().total_mass() * 9.81;
@@ -121,6 +129,7 @@ fn a_push_after_lift_off_starts_its_delay_after_the_foot_leaves() {
         if lift_off.is_none() && sim.truth.feet[0].num_vertices == 0 {
             lift_off = Some(tick);
         }
+        assert_eq!(sim.truth.push_force[0], 0.0, "the far push started");
         let pushing = sim.truth.push_force[1] != 0.0;
         if pushing && start.is_none() {
             start = Some(tick);
@@ -136,8 +145,16 @@ fn a_push_after_lift_off_starts_its_delay_after_the_foot_leaves() {
     // The truth of tick k shows the step from k - 1 to k.
     assert_eq!(start - 1 - lift_off, 30, "delay");
     assert_eq!(end - start, 50, "duration");
-    let bad = sim_command_t { foot: 2, ..lateral };
+    let bad = sim_command_t {
+        foot: 2,
+        ..lateral.clone()
+    };
     assert!(sim.handle_sim_command(&bad).is_err());
+    let never = sim_command_t {
+        delay: f64::NAN,
+        ..lateral.clone()
+    };
+    assert!(sim.handle_sim_command(&never).is_err());
 }
 
 #[test]
