@@ -302,8 +302,8 @@ fn edges_nobody_knew_of_are_found_by_exploration() -> Result<()> {
 /// does, and the walk goes on four more steps. Session 15 (lunging from the push, none
 /// just after a landing on a line): 20 of 20 runs lunged and walked on; with lunging off
 /// 3 of 4 fell and the fourth walked on without it. At 140 N 28 of 28 lunged and walked
-/// on, but 4 of 4 did also with lunging off. Session 30, 0.042 s into the swing: 6 of 6
-/// lunged, the ICP error peaking at 4.3 to 4.7 cm; 150 N for 0.15 s 10 of 10 (5.5 to
+/// on, but 4 of 4 did also with lunging off. Session 30, 0.042 s into the swing: 8 of 8
+/// lunged, the ICP error peaking at 4.3 to 4.7 cm; 150 N for 0.15 s 14 of 14 (5.3 to
 /// 6.0 cm), but 200 N for 0.15 s fell 2 of 2 and 250 N for 0.1 s 1 of 2.
 #[test]
 fn a_lateral_push_on_a_line_stance_is_recovered_by_lunging() -> Result<()> {
