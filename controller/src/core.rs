@@ -325,10 +325,15 @@ impl ControllerCore {
             hinge_landing_time: [None; 2],
             whole_body,
             walking: None,
-            footholds: [
-                FootholdEstimator::new(FootholdEstimatorSettings::default(), sole),
-                FootholdEstimator::new(FootholdEstimatorSettings::default(), sole),
-            ],
+            // An unknown foothold starts from the QP's four points: the main box's wider
+            // front corners made `lines-unknown` fall (3/8, README). One that nothing
+            // rotated on ends as what a flat foot bears on, the main box, as a planned
+            // full foothold is; the four points' toe reaches the toe box, which bears only
+            // once the foot pitches, and left such footholds 23 cm² short.
+            footholds: [0, 1].map(|_| {
+                FootholdEstimator::new(FootholdEstimatorSettings::default(), sole)
+                    .with_flat_sole(crate::sole::main_box_sole())
+            }),
             full_sole: sole,
             plan_sole: crate::sole::main_box_sole(),
             com_height: ComHeight::new(0.0, 0.0, 0.0),

@@ -120,7 +120,10 @@ pub struct FootholdEstimator {
     foothold: ConvexPolygon,
     /// This support phase's expected foothold (the full sole when nothing was expected).
     expected: ConvexPolygon,
+    /// Where nothing is expected the start, and the outline a line or post is clipped to.
     full_sole: ConvexPolygon,
+    /// What an unknown foothold nothing rotated on ends as.
+    flat_sole: ConvexPolygon,
     kind: FootholdKind,
     grid: CopGrid,
     crops: u32,
@@ -149,6 +152,7 @@ impl FootholdEstimator {
             foothold: full_sole,
             expected: full_sole,
             full_sole,
+            flat_sole: full_sole,
             kind: FootholdKind::Full,
             grid: CopGrid::new(settings.grid),
             crops: 0,
@@ -165,6 +169,13 @@ impl FootholdEstimator {
             firm_cops: ConvexPolygon::default(),
             line: None,
         }
+    }
+
+    /// End an unknown foothold explored without a crop or a line as `sole`, not the full
+    /// sole it started from.
+    pub fn with_flat_sole(mut self, sole: ConvexPolygon) -> Self {
+        self.flat_sole = sole;
+        self
     }
 
     /// A new support phase: start from the expected foothold (the full sole when unknown),
@@ -443,7 +454,8 @@ impl FootholdEstimator {
 
     /// On an expected line, replace the foothold by the fitted line's chord of the sole,
     /// as far along it as the foothold and the CoP went;
-    /// where nothing was expected, do so when the CoP history is a line. On an expected
+    /// where nothing was expected, do so when the CoP history is a line, and end as the
+    /// flat sole when it is not and nothing was cut. On an expected
     /// point, the foothold is the expected post moved the least that holds the firm
     /// CoPs, if that is a small move; else it is where the CoP was under load (its
     /// hull): the post is there, wherever the foot landed on it.
@@ -462,14 +474,23 @@ impl FootholdEstimator {
         }
         let mut buf = [Vector2::zeros(); HISTORY];
         let n = self.history_newest(&mut buf);
-        let Some(fit) = fit_line(&buf[..n], self.settings.line_fit_decay) else {
+        let fit = fit_line(&buf[..n], self.settings.line_fit_decay);
+        let line_like = fit.is_some_and(|f| {
+            f.rms_residual <= self.settings.line_max_residual
+                && f.length >= self.settings.line_min_length
+        });
+        if self.kind == FootholdKind::Unknown && !line_like {
+            if self.crops == 0 {
+                self.foothold = self.flat_sole;
+            }
+            return;
+        }
+        let Some(fit) = fit else {
             return;
         };
-        let line_like = fit.rms_residual <= self.settings.line_max_residual
-            && fit.length >= self.settings.line_min_length;
         match self.kind {
             FootholdKind::Line => {}
-            FootholdKind::Unknown if line_like => self.kind = FootholdKind::Line,
+            FootholdKind::Unknown => self.kind = FootholdKind::Line,
             _ => return,
         }
         self.line = Some(fit);
@@ -798,11 +819,22 @@ mod tests {
         );
     }
 
+    /// The main box's bottom, shorter than `sole()` at the toe: the flat sole in the tests.
+    fn flat_sole() -> ConvexPolygon {
+        ConvexPolygon::hull(&[
+            Vector2::new(-0.0905, 0.0669),
+            Vector2::new(-0.0905, -0.0669),
+            Vector2::new(0.1365, 0.0669),
+            Vector2::new(0.1365, -0.0669),
+        ])
+    }
+
     /// Nothing expected, a ridge under the sole: the crops and the CoP history make it a
-    /// line.
+    /// line, not the flat sole.
     #[test]
     fn an_unknown_foothold_on_a_ridge_is_found_to_be_a_line() {
-        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
+        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole())
+            .with_flat_sole(flat_sole());
         est.touchdown(0.0, None, true);
         assert_eq!(est.kind(), FootholdKind::Unknown);
         let (t, _) = explore_on_ridge(&mut est, 0.01);
@@ -815,7 +847,8 @@ mod tests {
     /// then on the line, well before exploration ends.
     #[test]
     fn a_foot_rocking_on_an_unknown_ridge_is_on_a_line() {
-        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole());
+        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole())
+            .with_flat_sole(flat_sole());
         est.touchdown(0.0, None, true);
         let ridge_y = 0.01;
         let mut line_at = None;
@@ -862,6 +895,32 @@ mod tests {
         assert_eq!(est.kind(), FootholdKind::Unknown);
         assert_eq!(*est.foothold(), sole());
         assert!(est.fitted_line().is_none());
+    }
+
+    /// As above with a flat sole given: exploration starts from the full sole and ends,
+    /// nothing having rotated, as the flat sole.
+    #[test]
+    fn an_unknown_foothold_nothing_rotated_on_ends_as_the_flat_sole() {
+        let mut est = FootholdEstimator::new(FootholdEstimatorSettings::default(), sole())
+            .with_flat_sole(flat_sole());
+        est.touchdown(0.0, None, true);
+        assert_eq!(*est.foothold(), sole());
+        let mut explored = 0;
+        let (t, _) = explore_watching(
+            &mut est,
+            |_, cop_desired| (*cop_desired, 0.0),
+            |t, est| {
+                if est.is_exploring() {
+                    explored += 1;
+                    assert_eq!(*est.foothold(), sole(), "at {t} s");
+                }
+            },
+        );
+        assert_eq!(est.phase(t), ExplorationPhase::Done);
+        assert!(explored > 1000, "{explored} ticks exploring");
+        assert_eq!(est.kind(), FootholdKind::Unknown);
+        assert_eq!(est.crops(), 0);
+        assert_eq!(*est.foothold(), flat_sole());
     }
 
     /// A post 3 cm ahead of where the plan expected it: the CoP stays on the post while
