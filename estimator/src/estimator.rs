@@ -139,7 +139,8 @@ impl<K: LegKinematics> Estimator<K> {
             *v = i;
         }
         Ok(Self {
-            orientation: OrientationFilter::new(pelvis_r_imu, s.orientation_correction_rate_hz),
+            orientation: OrientationFilter::new(pelvis_r_imu, s.orientation_correction_rate_hz)
+                .with_bias_rate(s.gyro_bias_rate_hz2),
             joints: JointVelocityFilter::new(
                 s.nominal_dt_s,
                 s.joint_position_noise_rad,
@@ -147,7 +148,9 @@ impl<K: LegKinematics> Estimator<K> {
                 s.joint_acceleration_noise,
             ),
             base: BaseKalman::new(s.accel_noise, s.accel_bias_walk, s.gravity_m_s2),
-            odometry: LegOdometry::new(s.anchor_max_foot_rate_rad_s),
+            odometry: LegOdometry::new(s.anchor_max_foot_rate_rad_s)
+                .with_lay_ticks((s.anchor_lay_s / s.nominal_dt_s).round() as u32)
+                .with_axis_tolerance(s.anchor_axis_tolerance_m),
             contact: [SchmittTrigger::new(s.contact_on_n, s.contact_off_n); 2],
             ws: Workspace {
                 q: [0.0; NUM_JOINTS],

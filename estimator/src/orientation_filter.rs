@@ -1,6 +1,16 @@
 //! Pelvis orientation from the IMU: the IMU's orientation mapped into the pelvis
 //! link frame, smoothed by a complementary filter that propagates with the gyro
-//! and is pulled towards the IMU's own orientation at a fixed rate.
+//! and is pulled towards the IMU's own orientation at a fixed rate. Right after a
+//! reset the pull is the mean of the samples so far, until the fixed rate pulls harder:
+//! started from one sample, the estimate kept that sample's noise for the filter's
+//! time constant, and the feet anchored meanwhile kept it for the walk (1.5 mrad of
+//! pitch, 1.3 mm of pelvis x on `random-lines` seed 3).
+//!
+//! The gyro's bias is estimated from the same pull (the integral term of a Mahony
+//! filter) and taken off every rate the estimator uses. Leg odometry takes the pelvis
+//! velocity through `ω × r` with `r` the leg, about 1 m, so the sim's default bias,
+//! 5e-4 rad/s, made 0.45 mm/s of velocity error: the estimate ran 5 mm ahead in x
+//! and 3 mm off in y by the end of a `random-lines` walk.
 
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -13,6 +23,12 @@ pub struct OrientationFilter {
     pub correction_rate_hz: f64,
     /// The estimate, `world_R_pelvis`.
     pub world_r_pelvis: UnitQuaternion<f64>,
+    /// Measurements taken since the last reset, the reset's own included.
+    samples: u32,
+    /// Gain of the bias estimate on the orientation error [1/s²]; 0 estimates none.
+    pub bias_rate_hz2: f64,
+    /// The gyro's estimated bias, pelvis axes [rad/s].
+    pub gyro_bias_pelvis: Vector3<f64>,
 }
 
 /// One IMU sample, in the IMU frame.
@@ -53,11 +69,21 @@ impl OrientationFilter {
             pelvis_r_imu,
             correction_rate_hz,
             world_r_pelvis: UnitQuaternion::identity(),
+            samples: 0,
+            bias_rate_hz2: 0.0,
+            gyro_bias_pelvis: Vector3::zeros(),
         }
     }
 
-    /// Validate an IMU sample and express it in the pelvis frame. A quaternion
-    /// is usable when finite and of norm within 10% of one (it is renormalised).
+    /// Estimate the gyro's bias with gain `rate` [1/s²].
+    pub fn with_bias_rate(mut self, rate: f64) -> Self {
+        self.bias_rate_hz2 = rate;
+        self
+    }
+
+    /// Validate an IMU sample and express it in the pelvis frame, the rate less the
+    /// estimated bias. A quaternion is usable when finite and of norm within 10% of one
+    /// (it is renormalised).
     pub fn to_pelvis(&self, imu: &ImuSample) -> ImuInPelvis {
         let [w, x, y, z] = imu.orientation_wxyz;
         let qn = (w * w + x * x + y * y + z * z).sqrt();
@@ -80,14 +106,16 @@ impl OrientationFilter {
         };
         ImuInPelvis {
             world_r_pelvis,
-            angular_velocity_pelvis: vec(imu.angular_velocity_imu),
+            angular_velocity_pelvis: vec(imu.angular_velocity_imu)
+                .map(|w| w - self.gyro_bias_pelvis),
             specific_force_pelvis: vec(imu.linear_acceleration_imu),
         }
     }
 
-    /// Start from the IMU's orientation.
+    /// Start from the IMU's orientation; the bias estimate is the IMU's and is kept.
     pub fn reset(&mut self, world_r_pelvis: UnitQuaternion<f64>) {
         self.world_r_pelvis = world_r_pelvis;
+        self.samples = 1;
     }
 
     /// Propagate with the gyro (if present) and correct towards the measured
@@ -103,8 +131,16 @@ impl OrientationFilter {
         }
         if let Some(m) = measured {
             // Without a gyro there is nothing to smooth with: take the measurement.
+            self.samples = self.samples.saturating_add(1);
             let alpha = if angular_velocity_pelvis.is_some() {
-                1.0 - (-self.correction_rate_hz * dt).exp()
+                let mean = 1.0 / f64::from(self.samples);
+                let pull = 1.0 - (-self.correction_rate_hz * dt).exp();
+                if pull >= mean {
+                    // the error in pelvis axes; a gyro reading high runs ahead of it
+                    let error = (self.world_r_pelvis.inverse() * m).scaled_axis();
+                    self.gyro_bias_pelvis -= error * (self.bias_rate_hz2 * dt);
+                }
+                pull.max(mean)
             } else {
                 1.0
             };
@@ -148,6 +184,63 @@ mod tests {
             });
             assert!(m.world_r_pelvis.is_none(), "{q:?}");
         }
+    }
+
+    /// A still pelvis seen through an IMU whose samples sit 1 mrad either side of the
+    /// truth: the estimate is their mean within the first 200 samples, where the 5 Hz pull
+    /// alone would keep a third of the first sample's error; after them the pull is the
+    /// fixed rate's again.
+    #[test]
+    fn after_a_reset_the_estimate_is_the_mean_of_the_samples() {
+        let truth = UnitQuaternion::from_euler_angles(0.01, -0.02, 0.3);
+        let off = |sign: f64| truth * UnitQuaternion::from_euler_angles(0.0, sign * 1e-3, 0.0);
+        let mut f = OrientationFilter::new(UnitQuaternion::identity(), 5.0);
+        f.reset(off(1.0));
+        for k in 1..200 {
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            f.update(1e-3, Some(off(sign)), Some(Vector3::zeros()));
+        }
+        let err = f.world_r_pelvis.angle_to(&truth);
+        assert!(err < 1e-8, "{err} rad off the mean after 200 samples");
+
+        for _ in 0..800 {
+            f.update(1e-3, Some(truth), Some(Vector3::zeros()));
+        }
+        let moved = truth * UnitQuaternion::from_euler_angles(0.0, 0.0, 0.1);
+        f.update(1e-3, Some(moved), Some(Vector3::zeros()));
+        let fraction = f.world_r_pelvis.angle_to(&truth) / 0.1;
+        let alpha = 1.0 - (-5.0f64 * 1e-3).exp();
+        assert!(
+            (fraction - alpha).abs() < 1e-6,
+            "pulled {fraction} of a step, the 5 Hz rate's {alpha}"
+        );
+    }
+
+    /// A still pelvis whose gyro reads 5e-4 rad/s on each axis: within 10 s the bias is
+    /// found, and the rate `to_pelvis` gives is the true one, zero.
+    #[test]
+    fn a_still_gyro_s_bias_is_found_and_taken_off() {
+        let truth = UnitQuaternion::from_euler_angles(0.02, -0.01, 0.7);
+        let mut f = OrientationFilter::new(UnitQuaternion::identity(), 5.0).with_bias_rate(4.0);
+        f.reset(truth);
+        let q = truth.quaternion();
+        let sample = ImuSample {
+            orientation_wxyz: [q.w, q.i, q.j, q.k],
+            angular_velocity_imu: [5e-4; 3],
+            linear_acceleration_imu: [0.0, 0.0, 9.81],
+        };
+        let raw = f.to_pelvis(&sample).angular_velocity_pelvis.unwrap();
+        assert!(
+            (raw - Vector3::repeat(5e-4)).norm() < 1e-15,
+            "no bias known yet"
+        );
+        for _ in 0..10_000 {
+            let m = f.to_pelvis(&sample);
+            f.update(1e-3, m.world_r_pelvis, m.angular_velocity_pelvis);
+        }
+        let rate = f.to_pelvis(&sample).angular_velocity_pelvis.unwrap();
+        assert!(rate.norm() < 1e-6, "{rate:?} rad/s left");
+        assert!(f.world_r_pelvis.angle_to(&truth) < 1e-6);
     }
 
     #[test]

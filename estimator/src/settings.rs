@@ -23,6 +23,8 @@ pub struct EstimatorSettings {
     /// Complementary orientation filter: rate at which the gyro-propagated
     /// orientation is pulled towards the IMU's orientation [1/s].
     pub orientation_correction_rate_hz: f64,
+    /// Gain of the gyro bias estimate on the orientation error [1/s²] (0: none).
+    pub gyro_bias_rate_hz2: f64,
 
     /// Joint encoder position noise (1 sigma) [rad].
     pub joint_position_noise_rad: f64,
@@ -48,6 +50,11 @@ pub struct EstimatorSettings {
     /// A foot rotating faster than this is not anchored for position [rad/s]
     /// (it rolls about an edge, e.g. during foothold exploration).
     pub anchor_max_foot_rate_rad_s: f64,
+    /// A new foot anchor is the mean of this long a stillness before it measures [s].
+    pub anchor_lay_s: f64,
+    /// A rolling foot keeps its anchor (a sole point) when the line it rolls about
+    /// passes this close to it [m].
+    pub anchor_axis_tolerance_m: f64,
 
     /// Schmitt trigger: a foot enters contact above this normal force [N].
     pub contact_on_n: f64,
@@ -68,6 +75,7 @@ impl Default for EstimatorSettings {
             gravity_m_s2: 9.81,
             imu_in_pelvis_wxyz: [1.0, 0.0, 0.0, 0.0],
             orientation_correction_rate_hz: 5.0,
+            gyro_bias_rate_hz2: 4.0,
             joint_position_noise_rad: 2e-4,
             joint_velocity_noise_rad_s: 0.02,
             joint_acceleration_noise: 1.0,
@@ -78,6 +86,8 @@ impl Default for EstimatorSettings {
             odometry_slip_m_s: 0.25,
             odometry_position_noise_m: 0.005,
             anchor_max_foot_rate_rad_s: 0.3,
+            anchor_lay_s: 0.1,
+            anchor_axis_tolerance_m: 0.005,
             contact_on_n: 80.0,
             contact_off_n: 40.0,
             initial_pelvis_xy_m: [0.0, 0.0],
@@ -138,7 +148,7 @@ impl EstimatorSettings {
                 });
             }
         }
-        let non_negative: [(&'static str, f64); 4] = [
+        let non_negative: [(&'static str, f64); 7] = [
             (
                 "orientation_correction_rate_hz",
                 self.orientation_correction_rate_hz,
@@ -148,6 +158,9 @@ impl EstimatorSettings {
                 "anchor_max_foot_rate_rad_s",
                 self.anchor_max_foot_rate_rad_s,
             ),
+            ("anchor_lay_s", self.anchor_lay_s),
+            ("gyro_bias_rate_hz2", self.gyro_bias_rate_hz2),
+            ("anchor_axis_tolerance_m", self.anchor_axis_tolerance_m),
             ("contact_off_n", self.contact_off_n),
         ];
         for (field, value) in non_negative {
