@@ -85,6 +85,8 @@ pub struct EstimatorStatus {
     pub reinitialisations: i64,
     /// Filled by the I/O layer, which owns the clock.
     pub process_us: f64,
+    /// The orientation filter's estimate of the gyro's bias, pelvis axes [rad/s].
+    pub gyro_bias_pelvis: [f64; 3],
 }
 
 /// The joint-name layout last seen, so names are compared, not re-mapped, per tick.
@@ -149,8 +151,7 @@ impl<K: LegKinematics> Estimator<K> {
             ),
             base: BaseKalman::new(s.accel_noise, s.accel_bias_walk, s.gravity_m_s2),
             odometry: LegOdometry::new(s.anchor_max_foot_rate_rad_s)
-                .with_lay_ticks((s.anchor_lay_s / s.nominal_dt_s).round() as u32)
-                .with_axis_tolerance(s.anchor_axis_tolerance_m),
+                .with_lay_ticks((s.anchor_lay_s / s.nominal_dt_s).round() as u32),
             contact: [SchmittTrigger::new(s.contact_on_n, s.contact_off_n); 2],
             ws: Workspace {
                 q: [0.0; NUM_JOINTS],
@@ -344,6 +345,7 @@ impl<K: LegKinematics> Estimator<K> {
 
         let bad = faults & (faults::MISSING_SENSOR | faults::NONFINITE) != 0;
         self.status.messages += 1;
+        self.status.gyro_bias_pelvis = self.orientation.gyro_bias_pelvis.into();
         if bad {
             self.status.rejected += 1;
         }

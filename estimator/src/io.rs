@@ -110,6 +110,7 @@ pub fn estimator_status(s: &EstimatorStatus) -> estimator_status_t {
         rejected: s.rejected,
         reinitialisations: s.reinitialisations,
         process_us: s.process_us,
+        gyro_bias: s.gyro_bias_pelvis,
     }
 }
 

@@ -5,15 +5,12 @@
 //!   `v_pelvis = -ω × (R r_cop) - R (J_v q̇ + J_ω q̇ × r_cop/sole)`. Using the CoP
 //!   rather than the sole origin keeps this right when the foot rolls about an
 //!   edge (partial footholds): points on the line of rotation stay still.
-//! - Position: a point of the sole, the CoP where the anchor is laid, is anchored in
-//!   world. It holds while the foot is still, and while the foot rolls about a line
-//!   through it (a foot exploring a line rocks about it); a foot rolling about any
-//!   other line lets it go, and it is laid afresh once the foot is still. Laid at the
-//!   sole origin and let go at every roll, the anchors of two feet on stones both
-//!   rocking left the position to the integrated velocity: 0.2 to 0.5 mm of drift per
-//!   explored stone on `random-lines`.
-//! - A new anchor is the mean of its first ticks: laid from one tick, it took that
-//!   tick's joint noise and the position estimate's wobble for good.
+//! - Position: the sole origin is anchored in world when the foot lands and
+//!   re-anchored whenever the foot rotates (then no position is measured). A new
+//!   anchor is the mean of its first ticks: laid from one tick, it took that tick's
+//!   joint noise and the position estimate's wobble for good. (Kept through a roll
+//!   about a line through it, an anchor made `lines-unknown` worse: README, session
+//!   31.)
 
 use nalgebra::{Matrix3, Vector3, Vector6};
 
@@ -23,26 +20,15 @@ use crate::kinematics::SoleKinematics;
 #[derive(Debug, Clone, Copy, Default)]
 pub struct FootMeasurement {
     pub pelvis_velocity_world: Vector3<f64>,
-    /// `None` when the foot is not anchored (laying a new anchor, or rolling about a
-    /// line away from it).
+    /// `None` when the foot is not anchored (laying a new anchor, or rolling).
     pub pelvis_position_world: Option<Vector3<f64>>,
     /// Foot angular velocity in world [rad/s].
     pub foot_angular_velocity_world: Vector3<f64>,
 }
 
-/// A sole point fixed in world.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Anchor {
-    /// The point in the sole frame (z = 0).
-    pub point_sole: Vector3<f64>,
-    /// Where it is in world.
-    pub world: Vector3<f64>,
-}
-
-/// An anchor being laid: its sole point, and the sum of its world positions so far.
+/// An anchor being laid: the sum of the sole origin's world positions so far.
 #[derive(Debug, Clone, Copy)]
 struct Laying {
-    point_sole: Vector3<f64>,
     sum_world: Vector3<f64>,
     ticks: u32,
 }
@@ -50,12 +36,10 @@ struct Laying {
 /// Per-foot anchor memory.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct LegOdometry {
-    pub anchors: [Option<Anchor>; 2],
-    /// A foot turning faster than this is rolling [rad/s].
+    /// Sole origin in world while anchored.
+    pub anchor_world: [Option<Vector3<f64>>; 2],
+    /// Maximum foot angular rate for the anchor to hold [rad/s].
     pub anchor_max_foot_rate_rad_s: f64,
-    /// A rolling foot keeps its anchor when the anchor is this close to the line of
-    /// rotation through the CoP [m].
-    pub axis_tolerance_m: f64,
     /// Ticks averaged into a new anchor before it measures.
     pub lay_ticks: u32,
     laying: [Option<Laying>; 2],
@@ -71,12 +55,11 @@ pub struct FootInput<'a> {
 }
 
 impl LegOdometry {
-    /// Anchors laid in one tick, let go at any roll.
+    /// Anchors laid in one tick.
     pub fn new(anchor_max_foot_rate_rad_s: f64) -> Self {
         Self {
-            anchors: [None; 2],
+            anchor_world: [None; 2],
             anchor_max_foot_rate_rad_s,
-            axis_tolerance_m: 0.0,
             lay_ticks: 1,
             laying: [None; 2],
         }
@@ -88,14 +71,8 @@ impl LegOdometry {
         self
     }
 
-    /// Keep an anchor through a roll about a line within `tolerance` of it.
-    pub fn with_axis_tolerance(mut self, tolerance: f64) -> Self {
-        self.axis_tolerance_m = tolerance;
-        self
-    }
-
     pub fn release(&mut self, side: usize) {
-        self.anchors[side] = None;
+        self.anchor_world[side] = None;
         self.laying[side] = None;
     }
 
@@ -124,55 +101,34 @@ impl LegOdometry {
         let w_foot_rel = twist_rel_pelvis.fixed_rows::<3>(3).into_owned();
         let sole_r = foot.sole.pelvis_t_sole.rotation;
         let sole_p = foot.sole.pelvis_t_sole.translation.vector;
-        let cop_sole = Vector3::new(foot.cop_sole[0], foot.cop_sole[1], 0.0);
-        let cop_offset_pelvis = sole_r * cop_sole;
+        let cop_offset_pelvis = sole_r * Vector3::new(foot.cop_sole[0], foot.cop_sole[1], 0.0);
         let r_cop_pelvis = sole_p + cop_offset_pelvis;
         let v_cop_rel_pelvis = v_sole_rel + w_foot_rel.cross(&cop_offset_pelvis);
         let pelvis_velocity_world = -omega_world.cross(&(world_r_pelvis * r_cop_pelvis))
             - world_r_pelvis * v_cop_rel_pelvis;
         let foot_angular_velocity_world = omega_world + world_r_pelvis * w_foot_rel;
 
-        // A sole point relative to the pelvis, in world axes.
-        let offset_world =
-            |point_sole: &Vector3<f64>| world_r_pelvis * (sole_p + sole_r * point_sole);
-        let rate = foot_angular_velocity_world.norm();
-        let rolling = rate > self.anchor_max_foot_rate_rad_s;
-        // Distance of a sole point from the line of rotation through the CoP.
-        let off_axis = |point_sole: &Vector3<f64>| {
-            let lever = world_r_pelvis * (sole_r * (point_sole - cop_sole));
-            lever.cross(&(foot_angular_velocity_world / rate)).norm()
-        };
-
-        let pelvis_position_world = match self.anchors[side] {
-            Some(a) if !rolling || off_axis(&a.point_sole) <= self.axis_tolerance_m => {
-                Some(a.world - offset_world(&a.point_sole))
-            }
-            Some(_) => {
+        let sole_offset_world = world_r_pelvis * sole_p;
+        let pelvis_position_world =
+            if foot_angular_velocity_world.norm() > self.anchor_max_foot_rate_rad_s {
+                // Rolling foot: the sole origin moves; lay the anchor afresh later.
                 self.release(side);
                 None
-            }
-            None if rolling => {
-                self.laying[side] = None;
-                None
-            }
-            None => {
+            } else if let Some(anchor) = self.anchor_world[side] {
+                Some(anchor - sole_offset_world)
+            } else {
                 let l = self.laying[side].get_or_insert(Laying {
-                    point_sole: cop_sole,
                     sum_world: Vector3::zeros(),
                     ticks: 0,
                 });
-                l.sum_world += p_pelvis_world + offset_world(&l.point_sole);
+                l.sum_world += p_pelvis_world + sole_offset_world;
                 l.ticks += 1;
                 if l.ticks >= self.lay_ticks {
-                    self.anchors[side] = Some(Anchor {
-                        point_sole: l.point_sole,
-                        world: l.sum_world / f64::from(l.ticks),
-                    });
+                    self.anchor_world[side] = Some(l.sum_world / f64::from(l.ticks));
                     self.laying[side] = None;
                 }
                 None
-            }
-        };
+            };
         FootMeasurement {
             pelvis_velocity_world,
             pelvis_position_world,

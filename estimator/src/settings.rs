@@ -52,9 +52,6 @@ pub struct EstimatorSettings {
     pub anchor_max_foot_rate_rad_s: f64,
     /// A new foot anchor is the mean of this long a stillness before it measures [s].
     pub anchor_lay_s: f64,
-    /// A rolling foot keeps its anchor (a sole point) when the line it rolls about
-    /// passes this close to it [m].
-    pub anchor_axis_tolerance_m: f64,
 
     /// Schmitt trigger: a foot enters contact above this normal force [N].
     pub contact_on_n: f64,
@@ -87,7 +84,6 @@ impl Default for EstimatorSettings {
             odometry_position_noise_m: 0.005,
             anchor_max_foot_rate_rad_s: 0.3,
             anchor_lay_s: 0.1,
-            anchor_axis_tolerance_m: 0.005,
             contact_on_n: 80.0,
             contact_off_n: 40.0,
             initial_pelvis_xy_m: [0.0, 0.0],
@@ -148,7 +144,7 @@ impl EstimatorSettings {
                 });
             }
         }
-        let non_negative: [(&'static str, f64); 7] = [
+        let non_negative: [(&'static str, f64); 6] = [
             (
                 "orientation_correction_rate_hz",
                 self.orientation_correction_rate_hz,
@@ -160,7 +156,6 @@ impl EstimatorSettings {
             ),
             ("anchor_lay_s", self.anchor_lay_s),
             ("gyro_bias_rate_hz2", self.gyro_bias_rate_hz2),
-            ("anchor_axis_tolerance_m", self.anchor_axis_tolerance_m),
             ("contact_off_n", self.contact_off_n),
         ];
         for (field, value) in non_negative {

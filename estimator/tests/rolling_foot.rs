@@ -59,7 +59,7 @@ fn odometry_through_the_cop_is_right_on_a_rolling_foot() {
     assert!((at_cop.foot_angular_velocity_world - w_foot).norm() < 1e-12);
     // A rolling foot is no position anchor.
     assert!(at_cop.pelvis_position_world.is_none());
-    assert!(odo.anchors[side].is_none());
+    assert!(odo.anchor_world[side].is_none());
 
     let at_origin = odo.measure(
         side,
@@ -144,65 +144,4 @@ fn a_new_anchor_is_the_mean_of_its_first_ticks() {
     }
     let again = odo.measure(0, &input, &r, &Vector3::zeros(), &Vector3::zeros());
     assert!((again.pelvis_position_world.unwrap() - p).norm() < 1e-12);
-}
-
-/// Leg rates that roll the sole of a still pelvis (identity, at `p`) at 1.5 rad/s
-/// about the sole-frame line through `on_line` along sole y.
-fn rolling_about(sole: &estimator::kinematics::SoleKinematics, on_line: Vector3<f64>) -> [f64; 6] {
-    let world_sole = sole.pelvis_t_sole;
-    let c = world_sole * nalgebra::Point3::from(on_line);
-    let w_foot = world_sole.rotation * Vector3::new(0.0, 1.5, 0.0);
-    let v_sole = w_foot.cross(&(world_sole.translation.vector - c.coords));
-    let mut twist = Vector6::zeros();
-    twist.fixed_rows_mut::<3>(0).copy_from(&v_sole);
-    twist.fixed_rows_mut::<3>(3).copy_from(&w_foot);
-    leg_rates_for(sole, &twist).as_slice().try_into().unwrap()
-}
-
-/// A foot anchored with its CoP on its toe edge keeps the anchor while it rocks about
-/// that edge, with the CoP elsewhere on it, and measures the pelvis right; rocking about
-/// the heel edge lets the anchor go.
-#[test]
-fn an_anchor_on_the_line_of_rotation_holds_while_the_foot_rocks() {
-    let q = standing_q();
-    let sole = LegChain::sole(0, &q);
-    let r = nalgebra::Matrix3::identity();
-    let p = Vector3::zeros();
-    let mut odo = LegOdometry::new(0.3).with_axis_tolerance(0.005);
-    let still = [0.0; 6];
-    let on_toe = |y: f64| FootInput {
-        sole: &sole,
-        qd_leg: &still,
-        cop_sole: [0.1725, y],
-    };
-    let _ = odo.measure(0, &on_toe(0.01), &r, &Vector3::zeros(), &p);
-    assert!(odo.anchors[0].is_some(), "laid in one tick");
-
-    let toe_roll = rolling_about(&sole, Vector3::new(0.1725, 0.0, 0.0));
-    let rocking = FootInput {
-        sole: &sole,
-        qd_leg: &toe_roll,
-        cop_sole: [0.1725, -0.03],
-    };
-    let m = odo.measure(
-        0,
-        &rocking,
-        &r,
-        &Vector3::zeros(),
-        &Vector3::new(5.0, 5.0, 5.0),
-    );
-    assert!(m.foot_angular_velocity_world.norm() > 1.0, "the foot rolls");
-    let err = (m.pelvis_position_world.expect("still anchored") - p).norm();
-    assert!(err < 1e-12, "the pelvis measured {err} m off");
-    assert!(m.pelvis_velocity_world.norm() < 1e-9);
-
-    let heel_roll = rolling_about(&sole, Vector3::new(-0.0905, 0.0, 0.0));
-    let tipping = FootInput {
-        sole: &sole,
-        qd_leg: &heel_roll,
-        cop_sole: [-0.0905, 0.0],
-    };
-    let m = odo.measure(0, &tipping, &r, &Vector3::zeros(), &p);
-    assert!(m.pelvis_position_world.is_none());
-    assert!(odo.anchors[0].is_none(), "26 cm off the heel edge, let go");
 }

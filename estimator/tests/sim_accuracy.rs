@@ -143,6 +143,8 @@ struct Session {
     statuses: usize,
     both_in_contact: usize,
     process_status_seen: usize,
+    /// The gyro bias ESTIMATOR_STATUS reported last while standing.
+    gyro_bias_standing: Option<[f64; 3]>,
 }
 
 fn spawn_estimator(url: &str) -> Guard {
@@ -217,6 +219,7 @@ fn run_session(url: &str, restart_at_s: Option<f64>) -> Session {
         statuses: 0,
         both_in_contact: 0,
         process_status_seen: 0,
+        gyro_bias_standing: None,
     };
     let mut latest_atlas = i64::MIN;
     let deadline = Instant::now() + Duration::from_secs(900);
@@ -240,6 +243,9 @@ fn run_session(url: &str, restart_at_s: Option<f64>) -> Session {
             out.status_faults |= r.msg.faults & !estimator_status_t::FAULT_REINITIALISED;
             if r.msg.in_contact == [true, true] {
                 out.both_in_contact += 1;
+            }
+            if (r.msg.utime as f64) * 1e-6 < STAND_S {
+                out.gyro_bias_standing = Some(r.msg.gyro_bias);
             }
         }
         while let Ok(r) = proc_rx.try_recv() {
@@ -293,6 +299,7 @@ fn accuracy_against_sim_truth_with_default_noise() {
         statuses,
         both_in_contact: in_contact_ticks,
         process_status_seen: proc_seen,
+        gyro_bias_standing,
         ..
     } = &session;
     let (stale, status_faults, statuses, in_contact_ticks, proc_seen) = (
@@ -383,6 +390,17 @@ fn accuracy_against_sim_truth_with_default_noise() {
         est.len()
     );
     assert_eq!(status_faults, 0, "faults flagged on clean sim input");
+    // The sim adds its default bias to each gyro axis (IMU and pelvis axes coincide);
+    // after 10 s standing the estimate has found it (about 10 % noise).
+    let bias = scenario::model::SensorNoise::default()
+        .imu_angular_velocity
+        .bias;
+    let found = gyro_bias_standing.expect("an ESTIMATOR_STATUS while standing");
+    eprintln!("gyro bias: the sim's {bias:e} rad/s per axis, estimated {found:?}");
+    assert!(
+        found.iter().all(|b| (b - bias).abs() < 0.4 * bias.abs()),
+        "gyro bias estimated {found:?} rad/s, the sim's is {bias:e} per axis"
+    );
 }
 
 /// The estimator process killed and restarted mid-session: the new process
