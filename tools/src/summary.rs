@@ -424,7 +424,8 @@ pub fn text(s: &RunSummary) -> String {
         if s.fall_times_s.is_empty() {
             String::new()
         } else {
-            format!(" at {:?} s", s.fall_times_s)
+            let times: Vec<String> = s.fall_times_s.iter().map(|t| format!("{t:.2}")).collect();
+            format!(" at {} s", times.join(", "))
         }
     );
     if let (Some(m), Some(d)) = (s.final_mid_feet, s.distance_to_goal_m) {
