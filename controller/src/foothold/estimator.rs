@@ -120,7 +120,7 @@ pub struct FootholdEstimator {
     foothold: ConvexPolygon,
     /// This support phase's expected foothold (the full sole when nothing was expected).
     expected: ConvexPolygon,
-    /// Where nothing is expected the start, and the outline a line or post is clipped to.
+    /// The start when nothing is expected, and the outline a line or post is clipped to.
     full_sole: ConvexPolygon,
     /// What an unknown foothold nothing rotated on ends as.
     flat_sole: ConvexPolygon,
