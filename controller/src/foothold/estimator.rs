@@ -821,12 +821,7 @@ mod tests {
 
     /// The main box's bottom, shorter than `sole()` at the toe: the flat sole in the tests.
     fn flat_sole() -> ConvexPolygon {
-        ConvexPolygon::hull(&[
-            Vector2::new(-0.0905, 0.0669),
-            Vector2::new(-0.0905, -0.0669),
-            Vector2::new(0.1365, 0.0669),
-            Vector2::new(0.1365, -0.0669),
-        ])
+        crate::sole::main_box_sole()
     }
 
     /// Nothing expected, a ridge under the sole: the crops and the CoP history make it a
