@@ -84,6 +84,8 @@ struct Outcome {
     success: bool,
     steps: String,
     exploration_s: Vec<f64>,
+    /// Foot and step of each exploration, as "left 15".
+    exploration_at: Vec<String>,
     line_offset_m: Vec<f64>,
     /// |detected − true| foothold area per finished exploration [cm²], with the kind of
     /// foothold detected.
@@ -225,6 +227,11 @@ fn run_one(row: &Row, run: usize, opts: &Options) -> Result<Outcome> {
         if e["finished"].as_bool() == Some(true) {
             o.exploration_s
                 .push(e["duration_s"].as_f64().unwrap_or(f64::NAN));
+            o.exploration_at.push(format!(
+                "{} {}",
+                e["foot"].as_str().unwrap_or("?"),
+                e["step_index"].as_i64().unwrap_or(-1)
+            ));
             if let Some(off) = e["line_offset_m"].as_f64() {
                 o.line_offset_m.push(off);
             }
@@ -416,6 +423,23 @@ fn main() -> Result<()> {
                 None => "none".to_string(),
             }
         };
+        // and which explorations took longer than the goal
+        let slow: Vec<String> = outcomes
+            .iter()
+            .filter_map(|(k, o)| Some((*k, o.as_ref().ok()?)))
+            .flat_map(|(k, o)| {
+                let run = if seeded {
+                    format!("seed {}", opts.seed(k))
+                } else {
+                    format!("run {k}")
+                };
+                o.exploration_s
+                    .iter()
+                    .zip(&o.exploration_at)
+                    .filter(|(t, _)| **t > EXPLORE_GOAL_S)
+                    .map(move |(t, at)| format!("{run} {at} {t:.2} s"))
+            })
+            .collect();
         let worst_offset = worst(|o| &o.line_offset_m, "mm", 1e3);
         let worst_area = worst(|o| &o.area_error_cm2, "cm2", 1.0);
         let outcomes: Vec<Result<Outcome>> = outcomes.into_iter().map(|(_, o)| o).collect();
@@ -476,6 +500,13 @@ fn main() -> Result<()> {
             "{:<24} largest line offset {worst_offset}, largest area error {worst_area}",
             ""
         );
+        if !slow.is_empty() {
+            println!(
+                "{:<24} explorations over {EXPLORE_GOAL_S} s: {}",
+                "",
+                slow.join(", ")
+            );
+        }
         for e in outcomes.iter().filter_map(|o| o.as_ref().err()) {
             eprintln!("  {}: {e:#}", row.name);
         }

@@ -11,6 +11,7 @@ use super::line_fit::{fit_line, LineFit};
 use super::line_from_rocking::line_from_rocking;
 use super::line_of_rotation::LineOfRotation;
 use super::line_shift::shift_line_to_rotation;
+use super::line_span::line_spanning;
 use super::line_watch::{shift_to_cops, LineWatchSettings};
 use super::post_fit::post_over_cops;
 use super::rotation_geometric::{GeometricDetectorSettings, GeometricRotationDetector};
@@ -388,6 +389,7 @@ impl FootholdEstimator {
                 &mut self.foothold,
                 &mut self.crops,
                 &self.full_sole,
+                self.settings.line_end_to_sole_end,
                 line,
                 cop_desired,
                 &self.grid,
@@ -498,25 +500,13 @@ impl FootholdEstimator {
         // so far (an expected line's, or the cropped sole's), and wherever the CoP has
         // been. Taken across the whole sole, a stone ending under the ankle became a line
         // to the toe, and the foot tipped over the stone's end (`random-lines`).
-        let along = |p: &Vector2<f64>| (p - fit.point).dot(&fit.direction);
-        let mut lo = f64::INFINITY;
-        let mut hi = f64::NEG_INFINITY;
-        for p in self.foothold.vertices().iter().chain(&buf[..n]) {
-            lo = lo.min(along(p));
-            hi = hi.max(along(p));
-        }
-        let chord = self.full_sole.chord(&fit.point, &fit.direction);
-        let tolerance = self.settings.line_end_to_sole_end;
-        for p in chord.vertices() {
-            let s = along(p);
-            if s < lo && s > lo - tolerance {
-                lo = s;
-            }
-            if s > hi && s < hi + tolerance {
-                hi = s;
-            }
-        }
-        let line = chord.clipped_along(&fit.point, &fit.direction, lo, hi);
+        let line = line_spanning(
+            &self.full_sole,
+            &fit.point,
+            &fit.direction,
+            self.foothold.vertices().iter().chain(&buf[..n]),
+            self.settings.line_end_to_sole_end,
+        );
         if !line.is_empty() {
             self.foothold = line;
         }

@@ -11,6 +11,7 @@ pub mod line_fit;
 pub mod line_from_rocking;
 pub mod line_of_rotation;
 pub mod line_shift;
+pub mod line_span;
 pub mod line_watch;
 pub mod post_fit;
 pub mod rotation_geometric;
