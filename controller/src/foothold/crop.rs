@@ -44,6 +44,9 @@ pub struct CropSettings {
     /// foothold [m]: nearer, the foot is rolling about the line it stands on, as a foot on
     /// an edge does (~8 mm; the map errors it corrects are centimetres).
     pub min_line_shift: f64,
+    /// A cut of a polygon foothold must keep at least this width across the line [m];
+    /// thinner, the foot rolled about an edge of the foothold (~5 mm).
+    pub min_kept_width: f64,
 }
 
 impl Default for CropSettings {
@@ -59,6 +62,7 @@ impl Default for CropSettings {
             min_area: 0.0,
             max_line_shift_angle: 20f64.to_radians(),
             min_line_shift: 0.008,
+            min_kept_width: 0.005,
         }
     }
 }
@@ -80,6 +84,8 @@ pub enum CropDecision {
     WouldBeEmpty,
     /// The foot rolls about the line foothold itself.
     AboutTheLine,
+    /// The cut would leave a sliver along the line (`CropSettings::min_kept_width`).
+    WouldLeaveASliver,
 }
 
 /// Check a detected line against the evidence and cut `foothold` (sole frame) if it holds.
@@ -120,6 +126,14 @@ pub fn crop_at_line(
     let kept = foothold.clip_left_of(&line.point, &line.direction);
     if kept.is_empty() || (kept.len() >= 3 && kept.area() < settings.min_area) {
         return CropDecision::WouldBeEmpty;
+    }
+    let width = kept
+        .vertices()
+        .iter()
+        .map(|v| line.side(v))
+        .fold(0.0, f64::max);
+    if foothold.len() >= 3 && width < settings.min_kept_width {
+        return CropDecision::WouldLeaveASliver;
     }
     *foothold = kept;
     *crops_done += 1;
@@ -213,6 +227,51 @@ mod tests {
             decide(0, [-0.09, 0.015], [-0.012, 0.0], &dropped, &grid),
             CropDecision::ErrorDirection
         );
+    }
+
+    /// `lines-unknown`: a half sole whose top edge is the ridge it was cut at, and a line
+    /// of rotation through the measured CoP nearly along that edge. The cut would keep a
+    /// sliver; a line 1 cm inside the edge cuts.
+    #[test]
+    fn a_cut_along_an_edge_of_the_foothold_is_a_sliver() {
+        let half = ConvexPolygon::hull(&[
+            Vector2::new(-0.0905, -0.0669),
+            Vector2::new(0.1725, -0.0669),
+            Vector2::new(0.1725, 0.002),
+            Vector2::new(-0.0905, -0.001),
+        ]);
+        let grid = CopGrid::new(CopGridSettings::default());
+        let cut = |line: LineOfRotation| {
+            let (mut f, mut n) = (half, 0);
+            let measured = line.point;
+            let desired = measured - Vector2::new(0.0, 0.03);
+            let d = crop_at_line(
+                &CropSettings::default(),
+                &mut f,
+                &mut n,
+                &line,
+                &desired,
+                &measured,
+                None,
+                &grid,
+            );
+            (d, f, n)
+        };
+        let along_the_edge = LineOfRotation {
+            point: Vector2::new(-0.009, 0.0),
+            direction: Vector2::new(0.154, 0.0019).normalize(),
+        };
+        assert_eq!(
+            cut(along_the_edge),
+            (CropDecision::WouldLeaveASliver, half, 0)
+        );
+        let inside = LineOfRotation {
+            point: Vector2::new(-0.009, -0.01),
+            direction: Vector2::new(1.0, 0.0),
+        };
+        let (d, f, n) = cut(inside);
+        assert_eq!((d, n), (CropDecision::Cropped, 1));
+        assert!(f.vertices().iter().all(|v| v.y >= -0.01 - 1e-12));
     }
 
     #[test]
