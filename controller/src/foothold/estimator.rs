@@ -880,6 +880,48 @@ mod tests {
         assert_eq!(est.crops(), 2);
     }
 
+    /// The same ridge seen by the geometric detector alone, which tells no sense of roll:
+    /// the foot tilts 10° onto one side and is cut at the ridge, then tilts back past
+    /// level onto the other. That cut would keep a sliver along the first; the foothold
+    /// is the ridge's line from then on.
+    #[test]
+    fn a_foot_tilting_back_over_its_cut_is_on_that_line() {
+        let settings = FootholdEstimatorSettings {
+            detectors: RotationDetectors::Geometric,
+            ..Default::default()
+        };
+        let mut est = FootholdEstimator::new(settings, sole()).with_flat_sole(flat_sole());
+        est.touchdown(0.0, None, true);
+        let ridge_y = 0.01;
+        let mut line_at = None;
+        let plant = |t: f64, cop_desired: &Vector2<f64>| {
+            let wobble = 2e-4 * (t * 50.0).sin();
+            let cop = Vector2::new(cop_desired.x.clamp(-0.09, 0.17), ridge_y + wobble);
+            let off = cop_desired.y - ridge_y;
+            let roll = if off.abs() > 0.004 {
+                -off.signum()
+            } else {
+                0.0
+            };
+            (cop, roll)
+        };
+        let (t, _) = explore_watching(&mut est, plant, |t, est| {
+            if line_at.is_none() && est.kind() == FootholdKind::Line {
+                line_at = Some((t, est.crops()));
+                let v = est.foothold().vertices();
+                assert_eq!(v.len(), 2);
+                assert!(v.iter().all(|p| (p.y - ridge_y).abs() < 0.005), "{v:?}");
+            }
+        });
+        let (line_at, crops) = line_at.expect("the tilting foot was found on a line");
+        assert_eq!(crops, 2, "on a line at the second cut");
+        assert!(
+            line_at < t - 0.3,
+            "on a line at {line_at} s, exploration ended at {t} s"
+        );
+        assert_fitted_to_ridge(&est, t, ridge_y);
+    }
+
     /// Nothing expected, flat ground: the CoP reaches every corner, nothing is cut and
     /// the foothold stays the full sole.
     #[test]
