@@ -580,21 +580,30 @@ mod tests {
         (t, first_change)
     }
 
-    /// A foot on a ridge along x at `ridge_y`: the measured CoP follows the desired one
-    /// along the ridge but cannot leave it, and the foot rolls when asked to.
-    fn explore_on_ridge(est: &mut FootholdEstimator, ridge_y: f64) -> (f64, Option<f64>) {
-        explore_with(est, |t, cop_desired| {
-            // the CoP can only be on the ridge (plus a little noise)
-            let wobble = 2e-4 * (t * 50.0).sin();
-            let cop = Vector2::new(cop_desired.x.clamp(-0.09, 0.17), ridge_y + wobble);
-            // the foot rolls about the ridge towards the desired CoP side
-            let roll = if (cop_desired.y - ridge_y).abs() > 0.004 {
-                -(cop_desired.y - ridge_y).signum()
+    /// A toy plant of a foot on a ridge along x at `ridge_y`: the measured CoP follows the
+    /// desired one along the ridge but cannot leave it (it wanders `wander` m across at
+    /// `wander_rad_s`), and the foot rolls at 1 rad/s towards the desired CoP's side.
+    fn on_ridge(
+        ridge_y: f64,
+        wander: f64,
+        wander_rad_s: f64,
+    ) -> impl Fn(f64, &Vector2<f64>) -> (Vector2<f64>, f64) {
+        move |t, cop_desired| {
+            let across = wander * (t * wander_rad_s).sin();
+            let cop = Vector2::new(cop_desired.x.clamp(-0.09, 0.17), ridge_y + across);
+            let off = cop_desired.y - ridge_y;
+            let roll = if off.abs() > 0.004 {
+                -off.signum()
             } else {
                 0.0
             };
             (cop, roll)
-        })
+        }
+    }
+
+    /// Explore on a ridge at `ridge_y` with a little noise across it.
+    fn explore_on_ridge(est: &mut FootholdEstimator, ridge_y: f64) -> (f64, Option<f64>) {
+        explore_with(est, on_ridge(ridge_y, 2e-4, 50.0))
     }
 
     fn assert_fitted_to_ridge(est: &FootholdEstimator, t: f64, ridge_y: f64) {
@@ -853,18 +862,7 @@ mod tests {
         est.touchdown(0.0, None, true);
         let ridge_y = 0.01;
         let mut line_at = None;
-        let plant = |t: f64, cop_desired: &Vector2<f64>| {
-            let wander = 0.006 * (t * 7.0).sin();
-            let cop = Vector2::new(cop_desired.x.clamp(-0.09, 0.17), ridge_y + wander);
-            let off = cop_desired.y - ridge_y;
-            let roll = if off.abs() > 0.004 {
-                -off.signum()
-            } else {
-                0.0
-            };
-            (cop, roll)
-        };
-        let (t, _) = explore_watching(&mut est, plant, |t, est| {
+        let (t, _) = explore_watching(&mut est, on_ridge(ridge_y, 0.006, 7.0), |t, est| {
             if line_at.is_none() && est.kind() == FootholdKind::Line {
                 line_at = Some(t);
                 let v = est.foothold().vertices();
@@ -894,18 +892,7 @@ mod tests {
         est.touchdown(0.0, None, true);
         let ridge_y = 0.01;
         let mut line_at = None;
-        let plant = |t: f64, cop_desired: &Vector2<f64>| {
-            let wobble = 2e-4 * (t * 50.0).sin();
-            let cop = Vector2::new(cop_desired.x.clamp(-0.09, 0.17), ridge_y + wobble);
-            let off = cop_desired.y - ridge_y;
-            let roll = if off.abs() > 0.004 {
-                -off.signum()
-            } else {
-                0.0
-            };
-            (cop, roll)
-        };
-        let (t, _) = explore_watching(&mut est, plant, |t, est| {
+        let (t, _) = explore_watching(&mut est, on_ridge(ridge_y, 2e-4, 50.0), |t, est| {
             if line_at.is_none() && est.kind() == FootholdKind::Line {
                 line_at = Some((t, est.crops()));
                 let v = est.foothold().vertices();
