@@ -297,18 +297,21 @@ fn edges_nobody_knew_of_are_found_by_exploration() -> Result<()> {
 }
 
 /// Must-show (d): on `lines`, in single support on an edge, a lateral push (150 N for
-/// 0.1 s, or `FOOTHOLD_PUSH_N` and `FOOTHOLD_PUSH_S`); the robot recovers by lunging:
+/// 0.15 s, or `FOOTHOLD_PUSH_N` and `FOOTHOLD_PUSH_S`); the robot recovers by lunging:
 /// CONTROLLER_STATUS shows the desired CMP outside the support (the stance line) while it
 /// does, and the walk goes on four more steps. Session 15 (lunging from the push, none
 /// just after a landing on a line): 20 of 20 runs lunged and walked on; with lunging off
 /// 3 of 4 fell and the fourth walked on without it. At 140 N 28 of 28 lunged and walked
 /// on, but 4 of 4 did also with lunging off. Session 30, 0.042 s into the swing: 8 of 8
 /// lunged, the ICP error peaking at 4.3 to 4.7 cm; 150 N for 0.15 s 14 of 14 (5.3 to
-/// 6.0 cm), but 200 N for 0.15 s fell 2 of 2 and 250 N for 0.1 s 1 of 2.
+/// 6.0 cm), but 200 N for 0.15 s fell 2 of 2 and 250 N for 0.1 s 1 of 2. Session 32:
+/// 0.1 s left the ICP error at 3.7 to 4.7 cm, about the 4 cm that starts a lunge
+/// (`hinge_push_icp_error`), and 4 of 7 runs lunged (the rest walked on without); at
+/// 0.15 s 4 of 4 lunged (4.9 to 5.9 cm).
 #[test]
 fn a_lateral_push_on_a_line_stance_is_recovered_by_lunging() -> Result<()> {
     let force: f64 = std::env::var("FOOTHOLD_PUSH_N").map_or(Ok(150.0), |v| v.parse())?;
-    let duration: f64 = std::env::var("FOOTHOLD_PUSH_S").map_or(Ok(0.1), |v| v.parse())?;
+    let duration: f64 = std::env::var("FOOTHOLD_PUSH_S").map_or(Ok(0.15), |v| v.parse())?;
     // Later in the 0.44 s swing the ICP error stays under the lunge threshold
     // (`hinge_push_icp_error`) until the landing, which alone recovers: at 0.15 s 2 of 4
     // runs lunged, at 0.2 s none of 4 (all 8 walked on).
