@@ -127,12 +127,12 @@ pub fn crop_at_line(
     if kept.is_empty() || (kept.len() >= 3 && kept.area() < settings.min_area) {
         return CropDecision::WouldBeEmpty;
     }
-    let width = kept
-        .vertices()
-        .iter()
-        .map(|v| line.side(v))
-        .fold(0.0, f64::max);
-    if foothold.len() >= 3 && width < settings.min_kept_width {
+    let sliver = foothold.len() >= 3
+        && kept
+            .vertices()
+            .iter()
+            .all(|v| line.side(v) < settings.min_kept_width);
+    if sliver {
         return CropDecision::WouldLeaveASliver;
     }
     *foothold = kept;

@@ -8,7 +8,7 @@ use super::crop::{crop_at_line, CropDecision, CropSettings};
 use super::explore::{Exploration, ExplorationSettings};
 use super::foot_drop::SoleTurn;
 use super::line_fit::{fit_line, LineFit};
-use super::line_from_rocking::{line_from_rocking, MAX_ROCKING_LINE_OFFSET};
+use super::line_from_rocking::{line_along_cut, line_from_rocking};
 use super::line_of_rotation::LineOfRotation;
 use super::line_shift::shift_line_to_rotation;
 use super::line_span::line_spanning;
@@ -436,17 +436,22 @@ impl FootholdEstimator {
         // A roll about an edge the foothold was cut at, whichever detector saw it, is a
         // foot on that line: kept as a sliver, it took a 3-corner round (1.4 s) and the
         // line fit saw only the sliver's end of the CoPs (`lines-unknown`, 8 cm short).
-        let along_last_crop = self.last_crop.is_some_and(|last| {
-            line.side(&last.point).abs() <= MAX_ROCKING_LINE_OFFSET
-                && last.direction.dot(&line.direction).abs() >= settings.max_line_shift_angle.cos()
-        });
-        if d == CropDecision::WouldLeaveASliver && !self.kind.is_hinge() && along_last_crop {
-            let chord = self.full_sole.chord(&line.point, &line.direction);
-            if chord.len() == 2 {
-                self.foothold = chord;
-                self.kind = FootholdKind::Line;
-                self.crops += 1;
-                return CropDecision::Cropped;
+        if let (CropDecision::WouldLeaveASliver, false, Some(last)) =
+            (d, self.kind.is_hinge(), self.last_crop)
+        {
+            let along = line_along_cut(
+                settings,
+                &mut self.foothold,
+                &mut self.crops,
+                &self.full_sole,
+                &last,
+                line,
+            );
+            if let Some(d) = along {
+                if d == CropDecision::Cropped {
+                    self.kind = FootholdKind::Line;
+                }
+                return d;
             }
         }
         d

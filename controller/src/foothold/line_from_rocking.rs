@@ -2,7 +2,9 @@
 //! a line of rotation and then rolls the other way about nearly the same line rests on
 //! that line alone, as on a block's edge the plan did not know of. A second crop would
 //! cut where the CoP has been, or leave nothing; the foothold becomes the line instead,
-//! and the line fit at the end of exploration refines it.
+//! and the line fit at the end of exploration refines it. A rotation the geometric
+//! detector saw has no sense of roll; when its cut would keep a sliver along the last
+//! cut, the foot is on that line too (`line_along_cut`).
 
 use super::crop::{CropDecision, CropSettings};
 use super::line_of_rotation::LineOfRotation;
@@ -39,13 +41,54 @@ pub fn line_from_rocking(
     }
     let direction = (last_crop.direction - rolling.direction).normalize();
     let point: Vector2<f64> = 0.5 * (last_crop.point + rolling.point);
-    let line = sole.chord(&point, &direction);
+    Some(become_chord(foothold, crops_done, sole, &point, &direction))
+}
+
+/// A cut at `rotation` that would keep only a sliver along `last_crop`: when the two are
+/// within `max_line_shift_angle` of parallel, either sense, and `rotation` passes within
+/// `MAX_ROCKING_LINE_OFFSET` of the crop, `foothold` becomes the chord of `sole` along
+/// `rotation`. `None` when the rotation is not along the last cut.
+pub fn line_along_cut(
+    settings: &CropSettings,
+    foothold: &mut ConvexPolygon,
+    crops_done: &mut u32,
+    sole: &ConvexPolygon,
+    last_crop: &LineOfRotation,
+    rotation: &LineOfRotation,
+) -> Option<CropDecision> {
+    let cos = last_crop.direction.dot(&rotation.direction).abs();
+    if cos < settings.max_line_shift_angle.cos()
+        || rotation.side(&last_crop.point).abs() > MAX_ROCKING_LINE_OFFSET
+    {
+        return None;
+    }
+    if *crops_done >= settings.max_crops {
+        return Some(CropDecision::BudgetSpent);
+    }
+    Some(become_chord(
+        foothold,
+        crops_done,
+        sole,
+        &rotation.point,
+        &rotation.direction,
+    ))
+}
+
+/// The foothold becomes the chord of `sole` along the line through `point`, a crop.
+fn become_chord(
+    foothold: &mut ConvexPolygon,
+    crops_done: &mut u32,
+    sole: &ConvexPolygon,
+    point: &Vector2<f64>,
+    direction: &Vector2<f64>,
+) -> CropDecision {
+    let line = sole.chord(point, direction);
     if line.len() != 2 {
-        return Some(CropDecision::WouldBeEmpty);
+        return CropDecision::WouldBeEmpty;
     }
     *foothold = line;
     *crops_done += 1;
-    Some(CropDecision::Cropped)
+    CropDecision::Cropped
 }
 
 #[cfg(test)]
@@ -91,6 +134,38 @@ mod tests {
         // the chord runs heel to toe, within the two detections
         assert!(v.iter().all(|p| p.y.abs() < 0.015), "{v:?}");
         assert!((v[0] - v[1]).norm() > 0.25);
+    }
+
+    /// A rotation along the cut, in either sense, makes the foothold its chord; one 4 cm
+    /// off the cut or across it does not.
+    #[test]
+    fn a_sliver_along_the_cut_is_that_line() {
+        let settings = CropSettings::default();
+        for sense in [1.0, -1.0] {
+            let (mut f, mut crops) = (half_sole(), 1);
+            let along = LineOfRotation {
+                point: Vector2::new(-0.01, 0.002),
+                direction: Vector2::new(sense, 0.01),
+            };
+            let d = line_along_cut(&settings, &mut f, &mut crops, &sole(), &first_cut(), &along);
+            assert_eq!((d, crops), (Some(CropDecision::Cropped), 2));
+            assert_eq!(f.len(), 2);
+            assert!(f.vertices().iter().all(|p| p.y.abs() < 0.005), "{f:?}");
+        }
+        let (mut f, mut crops) = (half_sole(), 1);
+        let far = LineOfRotation {
+            point: Vector2::new(0.0, 0.04),
+            direction: Vector2::new(1.0, 0.0),
+        };
+        let across = LineOfRotation {
+            point: Vector2::new(0.05, 0.0),
+            direction: Vector2::new(0.0, 1.0),
+        };
+        for r in [far, across] {
+            let d = line_along_cut(&settings, &mut f, &mut crops, &sole(), &first_cut(), &r);
+            assert_eq!(d, None, "{r:?}");
+        }
+        assert_eq!((f, crops), (half_sole(), 1));
     }
 
     #[test]
