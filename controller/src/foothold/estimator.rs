@@ -408,10 +408,7 @@ impl FootholdEstimator {
                 line,
             );
             if let Some(d) = rocked {
-                if d == CropDecision::Cropped {
-                    self.kind = FootholdKind::Line;
-                }
-                return d;
+                return self.on_a_line_if(d);
             }
         }
         // The foot-drop check guards expected lines only: a sole held flat on an edge
@@ -448,11 +445,16 @@ impl FootholdEstimator {
                 line,
             );
             if let Some(d) = along {
-                if d == CropDecision::Cropped {
-                    self.kind = FootholdKind::Line;
-                }
-                return d;
+                return self.on_a_line_if(d);
             }
+        }
+        d
+    }
+
+    /// A rule that finds the foot on a line made the foothold that line when it `Cropped`.
+    fn on_a_line_if(&mut self, d: CropDecision) -> CropDecision {
+        if d == CropDecision::Cropped {
+            self.kind = FootholdKind::Line;
         }
         d
     }
